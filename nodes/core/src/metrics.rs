@@ -1,0 +1,370 @@
+//! The run metrics, defined once (DESIGN.md "Metrics") and used by the in-process
+//! runner, the experiment tables and the bag reports.
+//!
+//! - **Failure**: an entry event: the distance between a UAV and an object goes from
+//!   more than R_s to at most R_s (a pair that starts inside counts at its first sample). Counted per
+//!   (UAV, object) pair; a UAV–UAV entry counts once for each of the two UAVs.
+//!   Distance to a circular obstacle is centre distance − radius; between UAVs it is
+//!   the centre distance.
+//! - **Mean collision-free distance** (the paper's Table 3/4 column) = distance flown
+//!   by one UAV in the run (the fleet mean) / failures of the whole fleet; the paper's
+//!   9500 m / 43 = 220.93 m. `None` means no failure (reported "no failure").
+//! - **Minimum separation**: the smallest UAV–object distance over the run, overall and
+//!   UAV–UAV only.
+//! - **Cross-track error**: mean |distance| from the UAV to its ORIGINAL reference path.
+//! - **Path-length overhead**: distance flown / progress along the original
+//!   reference − 1 (0 when the path is flown exactly).
+//! - **Control effort**: ∫u² dt per UAV [rad²/s], fleet mean.
+//! - **Time share per layer**: fraction of UAV-steps whose applied command came from
+//!   each layer.
+//!
+//! Samples are the states at t = k·T, fed one frame per step.
+
+use std::collections::BTreeSet;
+
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::UavState;
+use crate::object::{Layer, ObjectKind, ObjectSnapshot};
+use crate::path::ClosedPath;
+
+/// One UAV at one sample: its pose, the heading rate applied over the last step and
+/// the layer that commanded it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UavSample {
+    pub id: u32,
+    pub state: UavState,
+    pub heading_rate_rad_s: f64,
+    pub layer: Layer,
+}
+
+/// Ground truth at one step: every UAV and every non-UAV object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TruthFrame {
+    pub step: u64,
+    pub uavs: Vec<UavSample>,
+    /// Static and dynamic obstacles (UAVs are in `uavs`).
+    pub obstacles: Vec<ObjectSnapshot>,
+}
+
+/// One failure entry event.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FailureEvent {
+    pub step: u64,
+    pub uav_id: u32,
+    pub object_id: u32,
+    pub object_kind: ObjectKind,
+    pub position: Point2<f64>,
+}
+
+/// Metrics of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunMetrics {
+    /// Steps flown (frames − 1).
+    pub steps: u64,
+    pub uavs: usize,
+    /// All failure entries of the fleet.
+    pub failures: u64,
+    /// Entries against other UAVs (each pair entry counted for both UAVs).
+    pub uav_uav_failures: u64,
+    pub static_failures: u64,
+    pub dynamic_failures: u64,
+    /// Distance flown by one UAV, fleet mean [m].
+    pub distance_per_uav_m: f64,
+    /// `distance_per_uav_m / failures`; `None` when there was no failure.
+    pub mean_collision_free_distance_m: Option<f64>,
+    pub min_separation_m: f64,
+    pub min_uav_separation_m: f64,
+    pub mean_cross_track_m: f64,
+    pub path_length_overhead: f64,
+    /// ∫u² dt per UAV, fleet mean [rad²/s].
+    pub control_effort_rad2_s: f64,
+    /// Share of UAV-steps per layer, in [`Layer::ALL`] order.
+    pub layer_share: [f64; 5],
+    pub failure_events: Vec<FailureEvent>,
+}
+
+/// Accumulates [`RunMetrics`] frame by frame.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    radius_safe_m: f64,
+    period_s: f64,
+    /// Original reference path of each UAV, indexed like the frames' `uavs`.
+    references: Vec<ClosedPath>,
+    inside: BTreeSet<(u32, u32)>,
+    last: Option<Vec<(Point2<f64>, f64)>>,
+    steps: u64,
+    flown_m: Vec<f64>,
+    progress_m: Vec<f64>,
+    cross_track_sum_m: f64,
+    effort: Vec<f64>,
+    layer_counts: [u64; 5],
+    min_separation_m: f64,
+    min_uav_separation_m: f64,
+    events: Vec<FailureEvent>,
+}
+
+impl MetricsAccumulator {
+    /// `references[i]` is the original path of the i-th UAV of every frame.
+    pub fn new(radius_safe_m: f64, period_s: f64, references: Vec<ClosedPath>) -> Self {
+        let n = references.len();
+        Self {
+            radius_safe_m,
+            period_s,
+            references,
+            inside: BTreeSet::new(),
+            last: None,
+            steps: 0,
+            flown_m: vec![0.0; n],
+            progress_m: vec![0.0; n],
+            cross_track_sum_m: 0.0,
+            effort: vec![0.0; n],
+            layer_counts: [0; 5],
+            min_separation_m: f64::INFINITY,
+            min_uav_separation_m: f64::INFINITY,
+            events: Vec::new(),
+        }
+    }
+
+    /// Adds one frame. Frames must list the UAVs in the same order every time.
+    pub fn add(&mut self, frame: &TruthFrame) {
+        assert_eq!(
+            frame.uavs.len(),
+            self.references.len(),
+            "frame UAV count differs from the reference paths"
+        );
+        let mut now = Vec::with_capacity(frame.uavs.len());
+        for (i, u) in frame.uavs.iter().enumerate() {
+            let p = u.state.position();
+            let proj = self.references[i].project(&p);
+            now.push((p, proj.s_m));
+            self.cross_track_sum_m += proj.cross_track_m.abs();
+            if let Some(last) = &self.last {
+                self.flown_m[i] += (p - last[i].0).norm();
+                let len = self.references[i].length_m();
+                let ds = (proj.s_m - last[i].1 + len / 2.0).rem_euclid(len) - len / 2.0;
+                self.progress_m[i] += ds;
+                self.effort[i] += u.heading_rate_rad_s.powi(2) * self.period_s;
+            }
+            self.layer_counts[u.layer.code() as usize] += 1;
+        }
+        for (i, u) in frame.uavs.iter().enumerate() {
+            let p = now[i].0;
+            for (j, other) in frame.uavs.iter().enumerate() {
+                if i != j {
+                    let d = (now[j].0 - p).norm();
+                    self.min_uav_separation_m = self.min_uav_separation_m.min(d);
+                    self.observe(frame.step, u.id, other.id, ObjectKind::Uav, p, d);
+                }
+            }
+            for o in &frame.obstacles {
+                self.observe(frame.step, u.id, o.id, o.kind, p, o.distance_from(&p));
+            }
+        }
+        self.last = Some(now);
+        self.steps += 1;
+    }
+
+    fn observe(
+        &mut self,
+        step: u64,
+        uav: u32,
+        object: u32,
+        kind: ObjectKind,
+        p: Point2<f64>,
+        d: f64,
+    ) {
+        self.min_separation_m = self.min_separation_m.min(d);
+        if d <= self.radius_safe_m {
+            if self.inside.insert((uav, object)) {
+                self.events.push(FailureEvent {
+                    step,
+                    uav_id: uav,
+                    object_id: object,
+                    object_kind: kind,
+                    position: p,
+                });
+            }
+        } else {
+            self.inside.remove(&(uav, object));
+        }
+    }
+
+    pub fn finish(&self) -> RunMetrics {
+        let n = self.references.len().max(1) as f64;
+        let count =
+            |k: ObjectKind| self.events.iter().filter(|e| e.object_kind == k).count() as u64;
+        let failures = self.events.len() as u64;
+        let distance = self.flown_m.iter().sum::<f64>() / n;
+        let progress = self.progress_m.iter().sum::<f64>() / n;
+        let samples = (self.steps as f64 * self.references.len() as f64).max(1.0);
+        let total_layers = self.layer_counts.iter().sum::<u64>().max(1) as f64;
+        RunMetrics {
+            steps: self.steps.saturating_sub(1),
+            uavs: self.references.len(),
+            failures,
+            uav_uav_failures: count(ObjectKind::Uav),
+            static_failures: count(ObjectKind::Static),
+            dynamic_failures: count(ObjectKind::Dynamic),
+            distance_per_uav_m: distance,
+            mean_collision_free_distance_m: (failures > 0).then(|| distance / failures as f64),
+            min_separation_m: self.min_separation_m,
+            min_uav_separation_m: self.min_uav_separation_m,
+            mean_cross_track_m: self.cross_track_sum_m / samples,
+            path_length_overhead: if progress > 0.0 {
+                distance / progress - 1.0
+            } else {
+                f64::NAN
+            },
+            control_effort_rad2_s: self.effort.iter().sum::<f64>() / n,
+            layer_share: self.layer_counts.map(|c| c as f64 / total_layers),
+            failure_events: self.events.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    fn straight_path(y: f64) -> ClosedPath {
+        // A long thin loop: the bottom edge is the line y = `y` from x = −10 km to 10 km.
+        let v = [
+            [-10_000.0, y],
+            [10_000.0, y],
+            [10_000.0, y + 5_000.0],
+            [-10_000.0, y + 5_000.0],
+        ];
+        ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap()
+    }
+
+    fn uav(id: u32, x: f64, y: f64, u: f64, layer: Layer) -> UavSample {
+        UavSample {
+            id,
+            state: UavState::new(x, y, 0.0),
+            heading_rate_rad_s: u,
+            layer,
+        }
+    }
+
+    fn obstacle(id: u32, kind: ObjectKind, x: f64, y: f64, r: f64) -> ObjectSnapshot {
+        ObjectSnapshot {
+            id,
+            kind,
+            position: Point2::new(x, y),
+            velocity: Vector2::zeros(),
+            radius_m: r,
+        }
+    }
+
+    /// The paper's Test 1 figure: 5 UAVs fly 5000 steps at 19 m/s (9500 m each) and
+    /// the fleet records 43 entries → 9500 / 43 = 220.93 m.
+    #[test]
+    fn paper_mean_collision_free_distance() {
+        let refs: Vec<_> = (0..5).map(|i| straight_path(i as f64 * 1000.0)).collect();
+        let mut m = MetricsAccumulator::new(30.0, 0.1, refs);
+        // A bird dips onto UAV 1's line for one sample every 100 steps, 43 times.
+        for k in 0..=5000u64 {
+            let x = -9_000.0 + 1.9 * k as f64;
+            let uavs: Vec<_> = (0..5)
+                .map(|i| uav(i + 1, x, i as f64 * 1000.0, 0.0, Layer::Track))
+                .collect();
+            let on = k % 100 == 50 && k / 100 < 43;
+            let bird = obstacle(
+                200,
+                ObjectKind::Dynamic,
+                x,
+                if on { 10.0 } else { 500.0 },
+                2.0,
+            );
+            m.add(&TruthFrame {
+                step: k,
+                uavs,
+                obstacles: vec![bird],
+            });
+        }
+        let r = m.finish();
+        assert_eq!(r.failures, 43);
+        assert_eq!(r.dynamic_failures, 43);
+        assert!((r.distance_per_uav_m - 9500.0).abs() < 1e-6);
+        let cfd = r.mean_collision_free_distance_m.unwrap();
+        assert!((cfd - 220.930_232_558).abs() < 1e-6, "{cfd}");
+        assert!((r.min_separation_m - 8.0).abs() < 1e-9);
+        assert!(r.path_length_overhead.abs() < 1e-9);
+        assert!(r.mean_cross_track_m.abs() < 1e-9);
+    }
+
+    /// Entries, not samples: staying inside counts once; leaving and re-entering twice;
+    /// a UAV–UAV entry counts for both; the boundary d = R_s is a failure.
+    #[test]
+    fn counts_entry_events_per_pair() {
+        let refs = vec![straight_path(0.0), straight_path(100.0)];
+        let mut m = MetricsAccumulator::new(30.0, 0.1, refs);
+        // (UAV-2 y, static obstacle distance from UAV 1's centre line)
+        let schedule = [
+            (100.0, 100.0),
+            (30.0, 45.0),
+            (25.0, 44.0),
+            (31.0, 50.0),
+            (29.0, 60.0),
+            (100.0, 100.0),
+        ];
+        for (k, (y2, oy)) in schedule.iter().enumerate() {
+            let uavs = vec![
+                uav(1, 0.0, 0.0, 0.1, Layer::Dmpc),
+                uav(2, 0.0, *y2, -0.2, Layer::Reactive),
+            ];
+            // Obstacle of radius 15 m at (0, oy): surface distance from UAV 1 is oy − 15.
+            let obstacles = vec![obstacle(101, ObjectKind::Static, 0.0, *oy, 15.0)];
+            m.add(&TruthFrame {
+                step: k as u64,
+                uavs,
+                obstacles,
+            });
+        }
+        let r = m.finish();
+        // UAV pair: enters at step 1 (d = 30 exactly), stays at 2, leaves at 3, re-enters at 4.
+        assert_eq!(r.uav_uav_failures, 4);
+        // UAV 1 vs obstacle: d = 30 (1), 29 (2) inside, 35 out, 45 out → one entry.
+        // UAV 2 vs obstacle: distances |y2 − oy| − 15: 0 out of... (step 0: −15 → entry).
+        let uav2_static: Vec<_> = r
+            .failure_events
+            .iter()
+            .filter(|e| e.uav_id == 2 && e.object_id == 101)
+            .collect();
+        let uav1_static: Vec<_> = r
+            .failure_events
+            .iter()
+            .filter(|e| e.uav_id == 1 && e.object_id == 101)
+            .collect();
+        assert_eq!(uav1_static.len(), 1);
+        assert_eq!(uav1_static[0].step, 1);
+        // UAV 2: step 0 d = −15 (entry), stays inside through step 5 (d ≤ 30 throughout).
+        assert_eq!(uav2_static.len(), 1);
+        assert_eq!(r.static_failures, 2);
+        assert_eq!(r.failures, 6);
+        assert!((r.min_uav_separation_m - 25.0).abs() < 1e-12);
+        assert!((r.min_separation_m + 15.0).abs() < 1e-12);
+        // Effort: 5 steps after the first sample, u² T each.
+        assert!((r.control_effort_rad2_s - 5.0 * 0.1 * (0.01 + 0.04) / 2.0).abs() < 1e-12);
+        assert_eq!(r.layer_share, [0.0, 0.0, 0.5, 0.5, 0.0]);
+    }
+
+    #[test]
+    fn no_failure_reports_none() {
+        let mut m = MetricsAccumulator::new(30.0, 0.1, vec![straight_path(0.0)]);
+        for k in 0..10 {
+            m.add(&TruthFrame {
+                step: k,
+                uavs: vec![uav(1, 1.9 * k as f64, 3.0, 0.0, Layer::Track)],
+                obstacles: vec![],
+            });
+        }
+        let r = m.finish();
+        assert_eq!(r.failures, 0);
+        assert_eq!(r.mean_collision_free_distance_m, None);
+        assert!((r.mean_cross_track_m - 3.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,314 @@
+//! Closed reference paths: a simple closed curve stored as a polyline sampled at
+//! a uniform arc-length spacing (the project samples at V·T), with closest-point
+//! queries through parry2d's polyline BVH.
+//!
+//! Arc length `s` [m] runs from vertex 0 in the path direction and wraps at
+//! [`ClosedPath::length_m`]. The signed cross-track error is positive when the
+//! point lies to the LEFT of the path direction.
+
+use nalgebra::{Point2, Vector2};
+use parry2d_f64::query::PointQueryWithLocation;
+use parry2d_f64::shape::{Polyline, SegmentPointLocation};
+
+use crate::angle::wrap_angle;
+
+/// Errors building a path. The caller adds the file and key.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PathError {
+    #[error("a closed path needs at least 3 distinct points, got {0}")]
+    TooFewPoints(usize),
+    #[error("corner {corner}: radius {radius_m} m needs {needed_m:.1} m of straight on each side, the shorter side gives {available_m:.1} m")]
+    CornerTooTight {
+        corner: usize,
+        radius_m: f64,
+        needed_m: f64,
+        available_m: f64,
+    },
+    #[error("sample spacing must be > 0 m, got {0}")]
+    BadSpacing(f64),
+}
+
+/// Closest point of a path to a query point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    /// Arc length [m] of the closest point, in [0, length).
+    pub s_m: f64,
+    pub point: Point2<f64>,
+    /// Path direction at the closest point [rad, from +x, CCW].
+    pub heading_rad: f64,
+    /// Signed distance [m]; positive left of the path direction.
+    pub cross_track_m: f64,
+}
+
+/// A closed path sampled uniformly in arc length.
+#[derive(Debug, Clone)]
+pub struct ClosedPath {
+    points: Vec<Point2<f64>>,
+    spacing_m: f64,
+    length_m: f64,
+    shape: Polyline,
+}
+
+impl ClosedPath {
+    /// Resamples the closed polygon through `vertices` (the last joins the first)
+    /// at `spacing_m`, adjusted down so that the samples close evenly.
+    pub fn from_polygon(vertices: &[Point2<f64>], spacing_m: f64) -> Result<Self, PathError> {
+        if spacing_m.is_nan() || spacing_m <= 0.0 {
+            return Err(PathError::BadSpacing(spacing_m));
+        }
+        let mut pts: Vec<Point2<f64>> = Vec::with_capacity(vertices.len());
+        for v in vertices {
+            if pts
+                .last()
+                .is_none_or(|p: &Point2<f64>| (p - v).norm() > 1e-9)
+            {
+                pts.push(*v);
+            }
+        }
+        while pts.len() > 1 && (pts[0] - pts[pts.len() - 1]).norm() <= 1e-9 {
+            pts.pop();
+        }
+        if pts.len() < 3 {
+            return Err(PathError::TooFewPoints(pts.len()));
+        }
+        let n = pts.len();
+        let mut cumulative = Vec::with_capacity(n + 1);
+        let mut total = 0.0;
+        cumulative.push(0.0);
+        for i in 0..n {
+            total += (pts[(i + 1) % n] - pts[i]).norm();
+            cumulative.push(total);
+        }
+        let count = (total / spacing_m).round().max(3.0) as usize;
+        let spacing = total / count as f64;
+        let mut samples = Vec::with_capacity(count);
+        let mut seg = 0;
+        for k in 0..count {
+            let s = k as f64 * spacing;
+            while cumulative[seg + 1] < s {
+                seg += 1;
+            }
+            let a = pts[seg];
+            let b = pts[(seg + 1) % n];
+            let len = cumulative[seg + 1] - cumulative[seg];
+            let t = if len > 0.0 {
+                (s - cumulative[seg]) / len
+            } else {
+                0.0
+            };
+            samples.push(a + (b - a) * t);
+        }
+        Ok(Self::from_samples(samples, spacing))
+    }
+
+    /// A polygon with every corner replaced by a circular arc of `corner_radius_m`
+    /// (a fillet tangent to both sides), sampled at `spacing_m`.
+    pub fn rounded_polygon(
+        vertices: &[Point2<f64>],
+        corner_radius_m: f64,
+        spacing_m: f64,
+    ) -> Result<Self, PathError> {
+        let n = vertices.len();
+        if n < 3 {
+            return Err(PathError::TooFewPoints(n));
+        }
+        let mut dense = Vec::new();
+        for i in 0..n {
+            let prev = vertices[(i + n - 1) % n];
+            let v = vertices[i];
+            let next = vertices[(i + 1) % n];
+            let d_in = (v - prev).normalize();
+            let d_out = (next - v).normalize();
+            let turn = d_in.perp(&d_out).atan2(d_in.dot(&d_out)); // signed, CCW positive
+            let tangent = corner_radius_m * (turn.abs() / 2.0).tan();
+            let available = ((v - prev).norm() / 2.0).min((next - v).norm() / 2.0);
+            if tangent > available {
+                return Err(PathError::CornerTooTight {
+                    corner: i,
+                    radius_m: corner_radius_m,
+                    needed_m: tangent,
+                    available_m: available,
+                });
+            }
+            let start = v - d_in * tangent;
+            if turn.abs() < 1e-9 {
+                dense.push(v);
+                continue;
+            }
+            let left = Vector2::new(-d_in.y, d_in.x) * turn.signum();
+            let centre = start + left * corner_radius_m;
+            let a0 = (start - centre).y.atan2((start - centre).x);
+            let steps = ((turn.abs() * corner_radius_m / (spacing_m / 4.0)).ceil() as usize).max(2);
+            for k in 0..=steps {
+                let a = a0 + turn * k as f64 / steps as f64;
+                dense.push(centre + Vector2::new(a.cos(), a.sin()) * corner_radius_m);
+            }
+        }
+        Self::from_polygon(&dense, spacing_m)
+    }
+
+    fn from_samples(points: Vec<Point2<f64>>, spacing_m: f64) -> Self {
+        let n = points.len() as u32;
+        let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
+        let shape = Polyline::new(points.clone(), Some(indices));
+        Self {
+            length_m: spacing_m * points.len() as f64,
+            points,
+            spacing_m,
+            shape,
+        }
+    }
+
+    /// Samples, uniformly `spacing_m` apart along the curve.
+    pub fn points(&self) -> &[Point2<f64>] {
+        &self.points
+    }
+
+    pub fn spacing_m(&self) -> f64 {
+        self.spacing_m
+    }
+
+    /// Length of one lap [m].
+    pub fn length_m(&self) -> f64 {
+        self.length_m
+    }
+
+    /// Point at arc length `s_m` (wrapped onto the lap).
+    pub fn point_at(&self, s_m: f64) -> Point2<f64> {
+        let (i, t) = self.segment_at(s_m);
+        let a = self.points[i];
+        let b = self.points[(i + 1) % self.points.len()];
+        a + (b - a) * t
+    }
+
+    /// Path direction [rad] at arc length `s_m`: the direction of its segment.
+    pub fn heading_at(&self, s_m: f64) -> f64 {
+        let (i, _) = self.segment_at(s_m);
+        self.segment_heading(i)
+    }
+
+    fn segment_heading(&self, i: usize) -> f64 {
+        let d = self.points[(i + 1) % self.points.len()] - self.points[i];
+        wrap_angle(d.y.atan2(d.x))
+    }
+
+    fn segment_at(&self, s_m: f64) -> (usize, f64) {
+        let s = s_m.rem_euclid(self.length_m);
+        let x = s / self.spacing_m;
+        let i = (x.floor() as usize).min(self.points.len() - 1);
+        (i, x - i as f64)
+    }
+
+    /// The closest point of the path to `p`.
+    pub fn project(&self, p: &Point2<f64>) -> Projection {
+        let (proj, (segment, location)) = self.shape.project_local_point_and_get_location(p, false);
+        let i = segment as usize;
+        let t = match location {
+            SegmentPointLocation::OnVertex(0) => 0.0,
+            SegmentPointLocation::OnVertex(_) => 1.0,
+            SegmentPointLocation::OnEdge([_, b]) => b,
+        };
+        let heading = self.segment_heading(i);
+        let dir = Vector2::new(heading.cos(), heading.sin());
+        let offset = p - proj.point;
+        let side = dir.perp(&offset);
+        Projection {
+            s_m: ((i as f64 + t) * self.spacing_m).rem_euclid(self.length_m),
+            point: proj.point,
+            heading_rad: heading,
+            cross_track_m: offset.norm() * if side < 0.0 { -1.0 } else { 1.0 },
+        }
+    }
+
+    /// The closest sample to `p` within `length_m` of path ahead of arc length
+    /// `from_s_m`: its distance from `p` [m] and how far ahead it lies [m].
+    pub fn closest_ahead(&self, from_s_m: f64, length_m: f64, p: &Point2<f64>) -> (f64, f64) {
+        let samples = (length_m / self.spacing_m).ceil() as usize;
+        (0..=samples)
+            .map(|j| {
+                let ahead = j as f64 * self.spacing_m;
+                ((self.point_at(from_s_m + ahead) - p).norm(), ahead)
+            })
+            .fold(
+                (f64::INFINITY, 0.0),
+                |best, c| if c.0 < best.0 { c } else { best },
+            )
+    }
+
+    /// Unsigned distance [m] from `p` to the path.
+    pub fn distance(&self, p: &Point2<f64>) -> f64 {
+        self.project(p).cross_track_m.abs()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn square() -> Vec<Point2<f64>> {
+        vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(100.0, 0.0),
+            Point2::new(100.0, 100.0),
+            Point2::new(0.0, 100.0),
+        ]
+    }
+
+    #[test]
+    fn polygon_samples_evenly_and_closes() {
+        let p = ClosedPath::from_polygon(&square(), 1.9).unwrap();
+        assert!((p.length_m() - 400.0).abs() < 1e-9);
+        assert_eq!(p.points().len(), 211);
+        assert!((p.spacing_m() - 400.0 / 211.0).abs() < 1e-12);
+        assert!((p.point_at(400.0 + 50.0) - Point2::new(50.0, 0.0)).norm() < 1e-9);
+        assert!((p.heading_at(150.0) - PI / 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn projection_gives_arc_length_and_signed_offset() {
+        let p = ClosedPath::from_polygon(&square(), 1.0).unwrap();
+        let left = p.project(&Point2::new(30.0, 4.0)); // inside the CCW square: left
+        assert!((left.s_m - 30.0).abs() < 1e-9 && (left.cross_track_m - 4.0).abs() < 1e-9);
+        let right = p.project(&Point2::new(30.0, -4.0));
+        assert!((right.cross_track_m + 4.0).abs() < 1e-9);
+        assert!((p.project(&Point2::new(104.0, 20.0)).s_m - 120.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn closest_ahead_looks_only_ahead() {
+        let p = ClosedPath::from_polygon(&square(), 1.0).unwrap();
+        // From s = 10 on the bottom edge, the point (60, 5) is closest at s = 60.
+        let (d, ahead) = p.closest_ahead(10.0, 100.0, &Point2::new(60.0, 5.0));
+        assert!((d - 5.0).abs() < 1e-9 && (ahead - 50.0).abs() < 1e-9);
+        // The point (5, 5) lies behind s = 10: the best ahead is the first sample.
+        let (d, ahead) = p.closest_ahead(10.0, 30.0, &Point2::new(5.0, 5.0));
+        assert!((d - 50f64.sqrt()).abs() < 1e-9 && ahead == 0.0);
+    }
+
+    #[test]
+    fn rounded_corners_are_tangent_arcs() {
+        let r = 20.0;
+        let p = ClosedPath::rounded_polygon(&square(), r, 0.5).unwrap();
+        // Each 90° corner trades 2r of straight for a quarter circle.
+        let expected = 400.0 - 4.0 * (2.0 * r - PI * r / 2.0);
+        assert!((p.length_m() - expected).abs() < 0.05, "{}", p.length_m());
+        // Points near the corner lie on the circle centred (r, r) inward from (0,0).
+        let centre = Point2::new(100.0 - r, 100.0 - r);
+        for q in p
+            .points()
+            .iter()
+            .filter(|q| q.x > 100.0 - r + 1.0 && q.y > 100.0 - r + 1.0)
+        {
+            assert!(((q - centre).norm() - r).abs() < 0.01);
+        }
+        assert!(matches!(
+            ClosedPath::rounded_polygon(&square(), 60.0, 1.0),
+            Err(PathError::CornerTooTight { .. })
+        ));
+        assert_eq!(
+            ClosedPath::from_polygon(&square()[..2], 1.0).unwrap_err(),
+            PathError::TooFewPoints(2)
+        );
+    }
+}

@@ -1,0 +1,194 @@
+//! SVG plots of a scenario and a run, drawn with plotters: reference paths, flown
+//! tracks coloured by the active layer, obstacles (dynamic ones with their tracks),
+//! UAV start positions and failure points.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use hcas_core::metrics::{RunMetrics, TruthFrame};
+use hcas_core::scenario::Scenario;
+use hcas_core::{Layer, ObjectKind};
+use plotters::prelude::*;
+
+fn layer_colour(layer: Layer) -> RGBColor {
+    match layer {
+        Layer::Track => RGBColor(90, 90, 90),
+        Layer::Path => RGBColor(31, 119, 180),
+        Layer::Dmpc => RGBColor(44, 160, 44),
+        Layer::Reactive => RGBColor(214, 39, 40),
+        Layer::None => RGBColor(255, 127, 14),
+    }
+}
+
+const PATH_COLOURS: [RGBColor; 6] = [
+    RGBColor(141, 160, 203),
+    RGBColor(252, 141, 98),
+    RGBColor(102, 194, 165),
+    RGBColor(231, 138, 195),
+    RGBColor(166, 216, 84),
+    RGBColor(229, 196, 148),
+];
+
+/// Writes the SVG. `frames` may be just the initial frame (a layout plot).
+pub fn write(
+    path: &Path,
+    scenario: &Scenario,
+    frames: &[TruthFrame],
+    metrics: &RunMetrics,
+) -> Result<()> {
+    let a = scenario.spec.arena_m;
+    let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
+    let err = |e: DrawingAreaErrorKind<_>| anyhow!("{e:?}");
+    root.fill(&WHITE).map_err(err)?;
+    let title = if frames.len() > 1 {
+        format!(
+            "{}: {} steps, {} failures",
+            scenario.spec.name,
+            frames.len() - 1,
+            metrics.failures
+        )
+    } else {
+        format!("{}: layout", scenario.spec.name)
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(a.x_min..a.x_max, a.y_min..a.y_max)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("x east [m]")
+        .y_desc("y north [m]")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(err)?;
+
+    for (i, (path, uav)) in scenario.paths.iter().zip(&scenario.spec.uavs).enumerate() {
+        let colour = PATH_COLOURS[i % PATH_COLOURS.len()];
+        let mut pts: Vec<(f64, f64)> = path.points().iter().map(|p| (p.x, p.y)).collect();
+        pts.push(pts[0]);
+        chart
+            .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
+            .map_err(err)?
+            .label(format!(
+                "UAV {} reference ({:.0} m)",
+                uav.id,
+                path.length_m()
+            ))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+            });
+    }
+
+    // Flown tracks, one segment per step in the colour of the layer that flew it.
+    if frames.len() > 1 {
+        for w in frames.windows(2) {
+            for (a0, a1) in w[0].uavs.iter().zip(&w[1].uavs) {
+                let seg = vec![(a0.state.x, a0.state.y), (a1.state.x, a1.state.y)];
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        seg,
+                        layer_colour(a1.layer).stroke_width(1),
+                    )))
+                    .map_err(err)?;
+            }
+        }
+        for layer in [Layer::Track, Layer::Path, Layer::Dmpc, Layer::Reactive] {
+            let c = layer_colour(layer);
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(err)?
+                .label(format!("flown: {}", layer.name()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
+        }
+        // Dynamic obstacle tracks.
+        let n = frames[0].obstacles.len();
+        for j in 0..n {
+            if frames[0].obstacles[j].kind == ObjectKind::Dynamic {
+                let pts: Vec<(f64, f64)> = frames
+                    .iter()
+                    .map(|f| (f.obstacles[j].position.x, f.obstacles[j].position.y))
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(
+                        pts,
+                        RGBColor(148, 103, 189).mix(0.5).stroke_width(1),
+                    ))
+                    .map_err(err)?;
+            }
+        }
+    }
+
+    // Obstacles at the first frame, true size.
+    if let Some(first) = frames.first() {
+        for o in &first.obstacles {
+            let (fill, label) = match o.kind {
+                ObjectKind::Static => (RGBColor(60, 60, 60).mix(0.8), format!("{}", o.id)),
+                _ => (RGBColor(148, 103, 189).mix(0.8), format!("{}", o.id)),
+            };
+            let pixels = chart
+                .backend_coord(&(o.position.x + o.radius_m.max(4.0), o.position.y))
+                .0
+                - chart.backend_coord(&(o.position.x, o.position.y)).0;
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (o.position.x, o.position.y),
+                    pixels.max(2),
+                    fill.filled(),
+                )))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label,
+                    (o.position.x + o.radius_m + 4.0, o.position.y + 4.0),
+                    ("sans-serif", 12),
+                )))
+                .map_err(err)?;
+        }
+        for u in &first.uavs {
+            let (x, y) = (u.state.x, u.state.y);
+            let tip = (
+                x + 25.0 * u.state.heading.cos(),
+                y + 25.0 * u.state.heading.sin(),
+            );
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(x, y), tip],
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Circle::new((x, y), 4, BLACK.filled())))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("UAV {}", u.id),
+                    (x + 6.0, y - 6.0),
+                    ("sans-serif", 12),
+                )))
+                .map_err(err)?;
+        }
+    }
+    chart
+        .draw_series(
+            metrics
+                .failure_events
+                .iter()
+                .map(|e| Cross::new((e.position.x, e.position.y), 4, RED.stroke_width(2))),
+        )
+        .map_err(err)?;
+
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

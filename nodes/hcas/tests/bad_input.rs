@@ -1,0 +1,181 @@
+//! Bad parameter and scenario files make `hcas` exit non-zero with an error that
+//! names the file, the key and what was expected.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn repo(rel: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(rel)
+}
+
+/// Writes `text` to a temporary file named `name` and returns its path.
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hcas-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs `hcas simulate --steps 10` with extra args; returns (success, stderr).
+fn simulate(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hcas"))
+        .args(["simulate", "--steps", "10"])
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn paper_params() -> String {
+    std::fs::read_to_string(repo("params/paper.yaml")).unwrap()
+}
+
+fn paper_scenario() -> String {
+    std::fs::read_to_string(repo("params/scenarios/paper.yaml")).unwrap()
+}
+
+fn assert_fails(args: &[&str], needles: &[&str]) {
+    let (ok, err) = simulate(args);
+    assert!(!ok, "expected failure for {args:?}");
+    for n in needles {
+        assert!(err.contains(n), "stderr for {args:?} lacks {n:?}:\n{err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn good_inputs_run() {
+    let (ok, err) = simulate(&[]);
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn params_missing_key() {
+    let p = temp(
+        "missing.yaml",
+        &paper_params().replace("      radius_safe_m: 30.0", ""),
+    );
+    assert_fails(
+        &["--params", p.to_str().unwrap()],
+        &[
+            "missing.yaml",
+            "regions.radius_safe_m",
+            "missing",
+            "a double > 0",
+        ],
+    );
+}
+
+#[test]
+fn params_wrong_type() {
+    let p = temp(
+        "type.yaml",
+        &paper_params().replace("speed_m_s: 19.0", "speed_m_s: fast"),
+    );
+    assert_fails(
+        &["--params", p.to_str().unwrap()],
+        &[
+            "type.yaml",
+            "uav.speed_m_s",
+            "string 'fast'",
+            "expected a double > 0",
+        ],
+    );
+}
+
+#[test]
+fn params_negative_speed() {
+    let p = temp(
+        "negative.yaml",
+        &paper_params().replace("speed_m_s: 19.0", "speed_m_s: -19.0"),
+    );
+    assert_fails(
+        &["--params", p.to_str().unwrap()],
+        &["negative.yaml", "uav.speed_m_s", "-19", "> 0"],
+    );
+}
+
+#[test]
+fn params_radii_out_of_order() {
+    let p = temp(
+        "order.yaml",
+        &paper_params().replace("radius_inner_m: 55.0", "radius_inner_m: 25.0"),
+    );
+    assert_fails(
+        &["--params", p.to_str().unwrap()],
+        &[
+            "order.yaml",
+            "regions.radius_inner_m",
+            "radius_safe_m < radius_inner_m",
+        ],
+    );
+}
+
+#[test]
+fn params_unknown_key_and_bad_override() {
+    let p = temp(
+        "typo.yaml",
+        &paper_params().replace(
+            "      lookahead_m:",
+            "      look_ahead_m: 38.0\n      lookahead_m:",
+        ),
+    );
+    assert_fails(
+        &["--params", p.to_str().unwrap()],
+        &["typo.yaml", "plos.look_ahead_m", "not a parameter"],
+    );
+    assert_fails(&["-p", "uav.speed_m_s=3"], &["NAME:=VALUE"]);
+    assert_fails(
+        &["-p", "uav.speed_m_s:=true"],
+        &["uav.speed_m_s", "bool true", "a double"],
+    );
+}
+
+#[test]
+fn scenario_missing_key() {
+    let s = temp("nosteps.yaml", &paper_scenario().replace("steps: 5000", ""));
+    assert_fails(
+        &["--scenario", s.to_str().unwrap()],
+        &["nosteps.yaml", "missing field `steps`"],
+    );
+}
+
+#[test]
+fn scenario_wrong_type_and_negative_speed() {
+    let s = temp(
+        "type-s.yaml",
+        &paper_scenario().replace("seed: 1", "seed: one"),
+    );
+    assert_fails(
+        &["--scenario", s.to_str().unwrap()],
+        &["type-s.yaml", "seed", "invalid type"],
+    );
+    let s = temp(
+        "neg-s.yaml",
+        &paper_scenario().replace("speed_m_s: 8,", "speed_m_s: -8,"),
+    );
+    assert_fails(
+        &["--scenario", s.to_str().unwrap()],
+        &[
+            "neg-s.yaml",
+            "dynamic_obstacles[3].motion.random_walk.speed_m_s",
+            "≥ 0",
+        ],
+    );
+}
+
+#[test]
+fn missing_files_are_named() {
+    assert_fails(
+        &["--scenario", "/nonexistent/s.yaml"],
+        &["/nonexistent/s.yaml", "cannot read"],
+    );
+    assert_fails(
+        &["--params", "/nonexistent/p.yaml"],
+        &["/nonexistent/p.yaml", "cannot read"],
+    );
+}

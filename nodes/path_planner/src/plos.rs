@@ -1,0 +1,189 @@
+//! Pure pursuit + line of sight (PLOS) path following, after Sujit, Saripalli and
+//! Sousa, "Unmanned aerial vehicle path following", IEEE Control Systems 34(1),
+//! 2014, §"PLOS":
+//!
+//! ```text
+//! p      closest point of the path to the UAV, at arc length s, cross-track e
+//!        (signed, + left of the path direction)
+//! q      the virtual target: the path point at arc length s + δ (δ = lookahead_m)
+//! ψ_d    line-of-sight angle from the UAV to q
+//! u      = sat( k₁·wrap(ψ_d − ψ) − k₂·e ),  |u| ≤ ω_max
+//! ```
+//!
+//! `k₁ = heading_gain_per_s` turns the heading error into a rate; `k₂ =
+//! cross_track_gain_rad_per_m_s` adds a direct pull onto the path. On a circle of
+//! radius R flown at V, the steady-state cross-track error is, to first order,
+//! `e ≈ (V/R − k₁δ/(2R)) / (k₁/δ + k₂ + V/R²)`, which vanishes for δ = 2V/k₁; the
+//! defaults in `params/paper.yaml` sit there. Linearised on a straight line, the
+//! error obeys `ë + k₁ė + V(k₁/δ + k₂)e = 0`.
+
+use hcas_core::kinematics::{UavState, VehicleParams};
+use hcas_core::params::{ParamError, ParamSet};
+use hcas_core::path::ClosedPath;
+
+/// PLOS gains (parameters `plos.*`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlosParams {
+    /// δ: arc length from the closest point to the virtual target [m] (> 0).
+    pub lookahead_m: f64,
+    /// k₁ [1/s] (> 0).
+    pub heading_gain_per_s: f64,
+    /// k₂ [rad/(m·s)] (≥ 0).
+    pub cross_track_gain_rad_per_m_s: f64,
+    /// Length of the predicted roll-out published with the command [s] (> 0).
+    pub prediction_horizon_s: f64,
+}
+
+impl PlosParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            lookahead_m: p.positive("plos.lookahead_m", "m")?,
+            heading_gain_per_s: p.positive("plos.heading_gain_per_s", "1/s")?,
+            cross_track_gain_rad_per_m_s: p
+                .non_negative("plos.cross_track_gain_rad_per_m_s", "rad/(m·s)")?,
+            prediction_horizon_s: p.positive("plos.prediction_horizon_s", "s")?,
+        })
+    }
+
+    /// Roll-out length in steps of period T (at least 1).
+    pub fn prediction_steps(&self, vehicle: &VehicleParams) -> usize {
+        ((self.prediction_horizon_s / vehicle.period_s).round() as usize).max(1)
+    }
+}
+
+/// The tracking command and what following it would do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackCommand {
+    /// Heading rate to apply now [rad/s], |u| ≤ ω_max.
+    pub heading_rate_rad_s: f64,
+    /// States after each of the next steps if PLOS keeps tracking (the roll-out).
+    pub predicted: Vec<UavState>,
+    /// The PLOS inputs of the roll-out, one per predicted state.
+    pub controls: Vec<f64>,
+}
+
+/// The PLOS heading rate for `state` following `path`.
+pub fn heading_rate(
+    state: &UavState,
+    path: &ClosedPath,
+    gains: &PlosParams,
+    vehicle: &VehicleParams,
+) -> f64 {
+    let proj = path.project(&state.position());
+    let target = path.point_at(proj.s_m + gains.lookahead_m);
+    let los = (target.y - state.y).atan2(target.x - state.x);
+    let error = hcas_core::angle::wrap_angle(los - state.heading);
+    vehicle.saturate(
+        gains.heading_gain_per_s * error - gains.cross_track_gain_rad_per_m_s * proj.cross_track_m,
+    )
+}
+
+/// The command now and its roll-out over the prediction horizon.
+pub fn track(
+    state: &UavState,
+    path: &ClosedPath,
+    gains: &PlosParams,
+    vehicle: &VehicleParams,
+) -> TrackCommand {
+    let steps = gains.prediction_steps(vehicle);
+    let mut predicted = Vec::with_capacity(steps);
+    let mut controls = Vec::with_capacity(steps);
+    let mut s = *state;
+    for _ in 0..steps {
+        let u = heading_rate(&s, path, gains, vehicle);
+        s = vehicle.step(&s, u);
+        controls.push(u);
+        predicted.push(s);
+    }
+    TrackCommand {
+        heading_rate_rad_s: controls[0],
+        predicted,
+        controls,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point2;
+    use std::f64::consts::PI;
+
+    const VEHICLE: VehicleParams = VehicleParams {
+        speed_m_s: 19.0,
+        max_heading_rate_rad_s: 0.6,
+        period_s: 0.1,
+    };
+    const GAINS: PlosParams = PlosParams {
+        lookahead_m: 38.0,
+        heading_gain_per_s: 1.0,
+        cross_track_gain_rad_per_m_s: 0.02,
+        prediction_horizon_s: 4.0,
+    };
+
+    fn circle(r: f64) -> ClosedPath {
+        let v: Vec<_> = (0..2000)
+            .map(|i| 2.0 * PI * i as f64 / 2000.0)
+            .map(|a| Point2::new(r * a.cos(), r * a.sin()))
+            .collect();
+        ClosedPath::from_polygon(&v, VEHICLE.step_length_m()).unwrap()
+    }
+
+    /// Flies `steps`, returns the max |e| over the last `tail` steps and the max |u|.
+    fn fly(path: &ClosedPath, start: UavState, steps: usize, tail: usize) -> (f64, f64) {
+        let mut s = start;
+        let (mut worst_e, mut worst_u) = (0.0f64, 0.0f64);
+        for k in 0..steps {
+            let u = heading_rate(&s, path, &GAINS, &VEHICLE);
+            worst_u = worst_u.max(u.abs());
+            s = VEHICLE.step(&s, u);
+            if k >= steps - tail {
+                worst_e = worst_e.max(path.project(&s.position()).cross_track_m.abs());
+            }
+        }
+        (worst_e, worst_u)
+    }
+
+    #[test]
+    fn converges_onto_a_straight_line() {
+        // A 20 km long loop: the bottom edge y = 0 is the straight line; start 40 m off, 30° off.
+        let v = [
+            [-10_000.0, 0.0],
+            [10_000.0, 0.0],
+            [10_000.0, 1000.0],
+            [-10_000.0, 1000.0],
+        ];
+        let path = ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap();
+        let (e, u) = fly(&path, UavState::new(-9_000.0, -40.0, 0.5), 3000, 1000);
+        assert!(e < 1.0, "steady-state cross-track {e} m");
+        assert!(u <= VEHICLE.max_heading_rate_rad_s + 1e-12);
+    }
+
+    #[test]
+    fn tracks_a_150_m_circle_within_a_metre() {
+        let path = circle(150.0);
+        for start in [
+            UavState::new(150.0, 0.0, PI / 2.0),
+            UavState::new(190.0, -20.0, 2.5),
+            UavState::new(100.0, 0.0, -1.0),
+        ] {
+            let (e, u) = fly(&path, start, 3000, 1000);
+            assert!(e < 1.0, "steady-state cross-track {e} m from {start:?}");
+            assert!(u <= VEHICLE.max_heading_rate_rad_s + 1e-12);
+        }
+    }
+
+    #[test]
+    fn rollout_matches_stepping_with_the_same_law() {
+        let path = circle(150.0);
+        let start = UavState::new(160.0, 5.0, 1.4);
+        let cmd = track(&start, &path, &GAINS, &VEHICLE);
+        assert_eq!(cmd.predicted.len(), 40);
+        assert_eq!(
+            cmd.heading_rate_rad_s,
+            heading_rate(&start, &path, &GAINS, &VEHICLE)
+        );
+        let replay = VEHICLE.rollout(&start, &cmd.controls);
+        assert_eq!(replay, cmd.predicted);
+        assert!(cmd.controls.iter().all(|u| u.abs() <= 0.6));
+    }
+}

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Every test of hcas: formatting and lints, the Rust workspace's unit and integration
+# tests, the hcas_msgs ROS 2 package built with the real rosidl pipeline, and the Python
+# checks against it. This is the README's test command; .ci/run calls it.
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$ROOT"
+
+echo "== cargo fmt --check"
+cargo fmt --all --check
+echo "== cargo clippy"
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+echo "== cargo test"
+cargo test --workspace
+echo "== ROS 2 Python stack and hcas_msgs (rosidl)"
+bash tests/interop/setup.sh
+# shellcheck disable=SC1091
+source build/interop-env.sh
+echo "== pytest tests/interop"
+"${HCAS_VENV:-$ROOT/.venv}/bin/python" -m pytest tests/interop -q
