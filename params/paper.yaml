@@ -14,6 +14,12 @@
       radius_middle_m: 70.0            # R_m: Ω_m = (R_i, R_m] → dmpc_controller [m]
       radius_outer_m: 80.0             # R_o: Ω_o = (R_m, R_o] → path_planner [m]
       radius_detect_m: 100.0           # R_d ≥ R_o: perceptible radius (choice) [m]
+    plos:                              # pure pursuit + line of sight (Sujit et al. 2014), choice;
+                                       # the path planner tracks with it, the DMPC warm-starts from it
+      lookahead_m: 38.0                # δ = 2V/k₁: zero first-order error on circles [m]
+      heading_gain_per_s: 1.0          # k₁ [1/s]
+      cross_track_gain_rad_per_m_s: 0.02   # k₂ [rad/(m·s)]
+      prediction_horizon_s: 5.0        # roll-out published with cmd/track (≥ τ_w) [s]
 
 /**/sensing_sim:
   ros__parameters:
@@ -24,8 +30,61 @@
 
 /**/path_planner:
   ros__parameters:
-    plos:                              # pure pursuit + line of sight (Sujit et al. 2014), choice
-      lookahead_m: 38.0                # δ = 2V/k₁: zero first-order error on circles [m]
-      heading_gain_per_s: 1.0          # k₁ [1/s]
-      cross_track_gain_rad_per_m_s: 0.02   # k₂ [rad/(m·s)]
-      prediction_horizon_s: 4.0        # roll-out published with cmd/track [s]
+    path_planner:                      # outer layer: sub-targets + cubic B-spline replanning (all choices; see nodes/path_planner/src/replan.rs)
+      path_margin_m: 5.0               # blocking: an obstacle's surface within R_s + this of the path ahead [m]
+      check_length_m: 200.0            # reference path ahead checked for blocking (> R_d + radius) [m]
+      clearance_margin_m: 10.0         # a replanned spline keeps surface distance ≥ R_s + this (> path_margin_m) [m]
+      subtarget_standoff_m: 5.0        # sub-target circle radius beyond R_s + clearance margin (+ obstacle radius) [m]
+      min_subtarget_lead_m: 30.0       # sub-targets less than this ahead of the UAV (station along the path) are dropped [m]
+      min_subtarget_gap_m: 20.0        # a sub-target closer than this to the previous waypoint is dropped [m]
+      departure_distance_m: 60.0       # the detour leaves the path this far before the first sub-target circle [m]
+      rejoin_distance_m: 60.0          # original-path arc from the far end of the last sub-target circle to the rejoin point [m]
+      standoff_step_m: 10.0            # standoff added per attempt [m]
+      stretch_step_m: 40.0             # per attempt: departure this much earlier, rejoin this much later [m]
+      standoff_attempts: 3             # standoffs tried per side
+      stretch_attempts: 3              # stretches tried per standoff
+      sample_step_m: 0.25              # spline sampling (parameter step) for the checks and the resampled path [m]
+      retry_interval_s: 1.0            # a failed replan is retried after this (sooner if the blockers change) [s]
+
+/**/dmpc_controller:
+  ros__parameters:
+    dmpc:                              # distributed MPC, middle layer (all choices; see nodes/dmpc_controller)
+      horizon_steps: 20                # N: prediction horizon [steps of T] (N·T = 2 s)
+      scp_iterations: 1                # most SCP iterations (QPs) per step: 1, the shifted plan is already close
+      scp_tolerance_rad_s: 0.01        # SCP stops once no input moves more than this [rad/s]
+      warning_time_s: 2.0              # τ_w: objects that cannot conflict within τ_w get no half-plane [s] (≤ N·T)
+      separation_margin_m: 5.0         # half-planes keep R_s + margin (+ obstacle radius) [m]
+      neighbour_normal_rotation_rad: 0.349   # 20° CCW tilt of neighbour half-planes: head-on pairs both turn right [rad]
+      neighbour_give_way_rotation_max_rad: 1.309  # up to 75° for a converging neighbour ahead-right: pass behind it [rad]
+      obstacle_normal_rotation_rad: 0.349    # the same 20° for obstacles: one deterministic side [rad]
+      max_neighbours: 4                # neighbour half-plane slots per step (the closest get them)
+      max_obstacles: 3                 # obstacle half-plane slots per step
+      position_weight_per_m2: 1.0      # q_p on |p − r|² [1/m²]
+      heading_weight_per_rad2: 10.0    # q_φ on wrap(φ − ψ)² [1/rad²]
+      terminal_weight_factor: 10.0     # Q_f = factor · Q at the last step
+      input_weight_s2_per_rad2: 10.0   # r_u on (u − u_ref)², u_ref the path's own heading rate [s²/rad²]
+      input_rate_weight_s2_per_rad2: 100.0   # r_du on (u_j − u_{j−1})² [s²/rad²]
+      slack_weight_per_m2: 10000.0     # w_σ on each squared half-plane slack [1/m²]
+      time_budget_s: 0.05              # a step slower than this is invalid (the arbiter falls back) [s]
+
+/**/conflict_detector:
+  ros__parameters:
+    conflict_detector:                 # conflict detection by motion prediction (choices)
+      warning_time_s: 5.0              # τ_w: a collision predicted within τ_w is a conflict [s]
+      conflict_margin_m: 5.0           # predicted separation ≤ R_s + this is a conflict (Ω_o, Ω_m, tracking) [m]
+      plan_margin_m: 1.0               # Ω_i, judged on the plan in force: ≤ R_s + this is a conflict (< the DMPC margin) [m]
+      path_margin_m: 5.0               # outer flag: a static obstacle within R_s + this of the path ahead [m]
+      path_check_length_m: 200.0       # path ahead checked for blocking static obstacles [m]
+
+/**/reactive_guard:
+  ros__parameters:
+    reactive_guard:                    # geometric reactive law, inner layer (choices)
+      gain_per_s: 2.0                  # k_ψ: saturates at ω_max unless near tangency (0.76 = ω_max/(π/4) never saturates; measured worse) [1/s]
+      head_on_tolerance_rad: 0.02      # |θ| below this is dead ahead: both turn right [rad]
+      lookahead_s: 3.0                 # candidates held this long when several threats compete [s]
+      switch_margin_m: 1.0             # another candidate must beat the law's by this [m]
+
+/**/arbiter:
+  ros__parameters:
+    arbiter:
+      policy: hierarchical             # hierarchical | dmpc_only | track_only

@@ -12,6 +12,8 @@ echo "== cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 echo "== cargo test"
 cargo test --workspace
+echo "== DDS tests, inside a private loopback-only network namespace"
+bash tests/netns.sh cargo test -p hcas_ros -- --include-ignored
 echo "== ROS 2 Python stack and hcas_msgs (rosidl)"
 bash tests/interop/setup.sh
 # shellcheck disable=SC1091

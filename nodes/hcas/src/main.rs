@@ -50,13 +50,30 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         tests: usize,
     },
+    /// Run two policies on the same seeds and print the paper's Tables 3 and 4
+    /// side by side (DMPC-only vs hierarchical by default).
+    Compare {
+        #[command(flatten)]
+        common: inputs::Common,
+        /// Sensing model [default: the scenario's].
+        #[arg(long, value_parser = parse_sensing)]
+        sensing: Option<SensingMode>,
+        /// Control cycles [default: the scenario's].
+        #[arg(long)]
+        steps: Option<u64>,
+        #[arg(long, default_value_t = 5)]
+        tests: usize,
+        /// The two policies, baseline first.
+        #[arg(long, value_parser = parse_policy, num_args = 2, default_values = ["dmpc_only", "hierarchical"])]
+        policies: Vec<Policy>,
+    },
     /// Draw a scenario (reference paths, obstacles, initial positions) as SVG; with
     /// `--steps N` also fly it and draw the tracks.
     Plot {
         #[command(flatten)]
         common: inputs::Common,
-        #[arg(long, value_parser = parse_policy, default_value = "track-only")]
-        policy: Policy,
+        #[arg(long, value_parser = parse_policy)]
+        policy: Option<Policy>,
         #[arg(long, value_parser = parse_sensing)]
         sensing: Option<SensingMode>,
         /// Steps to fly before drawing [default: 0, the layout only].
@@ -72,15 +89,28 @@ enum Command {
 
 #[derive(Args)]
 struct RunArgs {
-    /// Arbitration policy.
-    #[arg(long, value_parser = parse_policy, default_value = "track-only")]
-    policy: Policy,
+    /// Arbitration policy (hierarchical, dmpc_only, track_only) [default: the
+    /// arbiter's `arbiter.policy` parameter].
+    #[arg(long, value_parser = parse_policy)]
+    policy: Option<Policy>,
     /// Sensing model [default: the scenario's].
     #[arg(long, value_parser = parse_sensing)]
     sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
     #[arg(long)]
     steps: Option<u64>,
+}
+
+/// The policy a run uses: the CLI's, else the arbiters' parameter.
+fn policy_name(policy: Option<Policy>, inputs: &inputs::Inputs) -> String {
+    match policy {
+        Some(p) => p.to_string(),
+        None => {
+            let mut names: Vec<&str> = inputs.params.uavs.iter().map(|u| u.policy.name()).collect();
+            names.dedup();
+            names.join("/")
+        }
+    }
 }
 
 fn parse_policy(s: &str) -> Result<Policy, String> {
@@ -134,7 +164,7 @@ fn main() -> Result<()> {
                 "scenario {} ({}), policy {}, sensing {}, seed {}, {} steps\n",
                 inputs.scenario.spec.name,
                 inputs.scenario.origin,
-                config.policy,
+                policy_name(config.policy, &inputs),
                 config.sensing.name(),
                 config.seed,
                 config.steps
@@ -168,7 +198,7 @@ fn main() -> Result<()> {
                 "scenario {} ({}), policy {}, sensing {}, {} tests × {} steps, seeds {}..={}\n",
                 inputs.scenario.spec.name,
                 inputs.scenario.origin,
-                base.policy,
+                policy_name(base.policy, &inputs),
                 base.sensing.name(),
                 tests,
                 base.steps,
@@ -176,6 +206,49 @@ fn main() -> Result<()> {
                 inputs.scenario.spec.seed + tests.saturating_sub(1) as u64
             );
             print!("{}", table::experiment_table(&results));
+        }
+        Command::Compare {
+            common,
+            sensing,
+            steps,
+            tests,
+            policies,
+        } => {
+            let inputs = common.load()?;
+            let spec = &inputs.scenario.spec;
+            let mut all = Vec::new();
+            for &policy in &policies {
+                let base = RunConfig {
+                    policy: Some(policy),
+                    sensing: sensing.unwrap_or(spec.sensing),
+                    steps: steps.unwrap_or(spec.steps),
+                    seed: spec.seed,
+                    keep_frames: false,
+                };
+                let bar = progress_bar(base.steps * tests as u64, policy.name());
+                all.push(run_experiment(
+                    &inputs.scenario,
+                    &inputs.params,
+                    &base,
+                    tests,
+                    &|_| bar.inc(1),
+                )?);
+                bar.finish_and_clear();
+            }
+            println!(
+                "scenario {} ({}), sensing {}, {} tests × {} steps, seeds {}..={}\n",
+                spec.name,
+                inputs.scenario.origin,
+                sensing.unwrap_or(spec.sensing).name(),
+                tests,
+                steps.unwrap_or(spec.steps),
+                spec.seed,
+                spec.seed + tests.saturating_sub(1) as u64
+            );
+            print!(
+                "{}",
+                table::compare_table([policies[0].name(), policies[1].name()], [&all[0], &all[1]])
+            );
         }
         Command::Plot {
             common,

@@ -8,7 +8,7 @@ use hcas_core::scenario::Scenario;
 use rayon::prelude::*;
 
 use crate::fleet_params::FleetParams;
-use crate::run::{run, RunConfig, RunError};
+use crate::run::{run, LayerStats, RunConfig, RunError};
 
 /// One test of an experiment.
 #[derive(Debug, Clone)]
@@ -17,6 +17,7 @@ pub struct TestResult {
     pub test: usize,
     pub seed: u64,
     pub metrics: RunMetrics,
+    pub stats: LayerStats,
 }
 
 /// Runs `tests` seeded tests of `base` (its seed is replaced per test);
@@ -45,6 +46,7 @@ pub fn run_experiment(
                 test: t + 1,
                 seed,
                 metrics: out.metrics,
+                stats: out.stats,
             })
         })
         .collect()

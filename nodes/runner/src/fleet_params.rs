@@ -1,12 +1,17 @@
 //! Parameters of every node of a run, resolved per node as ROS 2 resolves them:
-//! `/sensing_sim` for the world, `/uav<id>/path_planner` for each UAV's tracker.
+//! `/sensing_sim` for the world and `/uav<id>/<node>` for each UAV's five nodes.
 
 use std::collections::BTreeSet;
 
+use arbiter::Policy;
+use conflict_detector::DetectorParams;
+use dmpc_controller::DmpcParams;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::params::{ParamError, ParamErrorKind, ParamFile, ParamSet, ParamValue};
 use hcas_core::regions::RegionParams;
+use path_planner::replan::PlannerParams;
 use path_planner::PlosParams;
+use reactive_guard::ReactiveParams;
 use sensing_sim::SensingParams;
 
 /// A parameter error of a run.
@@ -20,12 +25,18 @@ pub struct SimParams {
     pub sensing: SensingParams,
 }
 
-/// Parameters of one UAV's nodes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Parameters of one UAV's nodes (each read from that node's own `ParamSet`; the
+/// vehicle and regions come from the arbiter's, every node reads the same keys).
+#[derive(Debug, Clone, PartialEq)]
 pub struct UavParams {
     pub vehicle: VehicleParams,
     pub regions: RegionParams,
     pub plos: PlosParams,
+    pub planner: PlannerParams,
+    pub detector: DetectorParams,
+    pub dmpc: DmpcParams,
+    pub reactive: ReactiveParams,
+    pub policy: Policy,
 }
 
 /// Every node's parameters.
@@ -44,6 +55,12 @@ pub fn uav_node(uav_id: u32, node: &str) -> String {
 /// Fully qualified name of the world simulator.
 pub const SIM_NODE: &str = "/sensing_sim";
 
+/// The arbiter's policy parameter.
+pub fn policy_from_params(p: &ParamSet) -> Result<Policy, ParamError> {
+    let name = p.choice("arbiter.policy", &Policy::NAMES)?;
+    Ok(name.parse().expect("NAMES parse"))
+}
+
 impl FleetParams {
     /// Resolves and validates every node's parameters from `files` (in order) and
     /// `overrides` (`-p name:=value`, applied to every node, last), then checks that
@@ -53,33 +70,50 @@ impl FleetParams {
         overrides: &[(String, ParamValue)],
         uav_ids: &[u32],
     ) -> Result<Self, ParamError> {
-        let set = |fqn: &str| {
-            let mut p = ParamSet::resolve(files, fqn);
+        let mut read: Vec<(String, BTreeSet<String>)> = Vec::new();
+        let node = |fqn: String| {
+            let mut p = ParamSet::resolve(files, &fqn);
             for (k, v) in overrides {
                 p.set(k, v.clone(), "-p");
             }
-            p
+            (fqn, p)
         };
-        let mut read: Vec<(String, BTreeSet<String>)> = Vec::new();
+        let mut done = |(fqn, p): (String, ParamSet)| read.push((fqn, p.read_keys()));
 
-        let sim_set = set(SIM_NODE);
+        let sim_set = node(SIM_NODE.to_string());
         let sim = SimParams {
-            vehicle: VehicleParams::from_params(&sim_set)?,
-            regions: RegionParams::from_params(&sim_set)?,
-            sensing: SensingParams::from_params(&sim_set)?,
+            vehicle: VehicleParams::from_params(&sim_set.1)?,
+            regions: RegionParams::from_params(&sim_set.1)?,
+            sensing: SensingParams::from_params(&sim_set.1)?,
         };
-        read.push((SIM_NODE.to_string(), sim_set.read_keys()));
+        done(sim_set);
 
         let mut uavs = Vec::with_capacity(uav_ids.len());
         for &id in uav_ids {
-            let fqn = uav_node(id, "path_planner");
-            let p = set(&fqn);
+            let planner = node(uav_node(id, "path_planner"));
+            let detector = node(uav_node(id, "conflict_detector"));
+            let dmpc = node(uav_node(id, "dmpc_controller"));
+            let reactive = node(uav_node(id, "reactive_guard"));
+            let arbiter = node(uav_node(id, "arbiter"));
+            for (_, p) in [&planner, &detector, &dmpc, &reactive] {
+                VehicleParams::from_params(p)?;
+                RegionParams::from_params(p)?;
+            }
             uavs.push(UavParams {
-                vehicle: VehicleParams::from_params(&p)?,
-                regions: RegionParams::from_params(&p)?,
-                plos: PlosParams::from_params(&p)?,
+                vehicle: VehicleParams::from_params(&arbiter.1)?,
+                regions: RegionParams::from_params(&arbiter.1)?,
+                plos: PlosParams::from_params(&planner.1)?,
+                planner: PlannerParams::from_params(&planner.1)?,
+                detector: DetectorParams::from_params(&detector.1)?,
+                dmpc: DmpcParams::from_params(&dmpc.1)?,
+                reactive: ReactiveParams::from_params(&reactive.1)?,
+                policy: policy_from_params(&arbiter.1)?,
             });
-            read.push((fqn, p.read_keys()));
+            // The DMPC warm-starts from the PLOS roll-out: it reads the tracking gains too.
+            PlosParams::from_params(&dmpc.1)?;
+            for n in [planner, detector, dmpc, reactive, arbiter] {
+                done(n);
+            }
         }
         for f in files {
             f.check_known(&read)?;
@@ -127,12 +161,13 @@ mod tests {
         assert_eq!(p.sim.regions.radius_outer_m, 80.0);
         assert_eq!(p.sim.sensing.probability_middle, 0.85);
         assert_eq!(p.uavs.len(), 2);
+        assert_eq!(p.uavs[0].policy, Policy::Hierarchical);
     }
 
     #[test]
     fn per_uav_sections_and_overrides_apply() {
         let extra = ParamFile::parse(
-            "/uav2/path_planner:\n  ros__parameters:\n    plos: {lookahead_m: 50.0}\n",
+            "/uav2/path_planner:\n  ros__parameters:\n    plos: {lookahead_m: 50.0}\n/uav1/arbiter:\n  ros__parameters:\n    arbiter: {policy: dmpc_only}\n",
             "extra.yaml",
         )
         .unwrap();
@@ -144,6 +179,8 @@ mod tests {
         .unwrap();
         assert_eq!(p.uavs[0].plos.lookahead_m, 38.0);
         assert_eq!(p.uavs[1].plos.lookahead_m, 50.0);
+        assert_eq!(p.uavs[0].policy, Policy::DmpcOnly);
+        assert_eq!(p.uavs[1].policy, Policy::Hierarchical);
         assert_eq!(p.sim.vehicle.speed_m_s, 20.0);
     }
 

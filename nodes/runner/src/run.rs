@@ -1,18 +1,20 @@
 //! One in-process run of a scenario.
 
+use arbiter::Policy;
+use hcas_core::intent::Intent;
 use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame, UavSample};
 use hcas_core::scenario::{Scenario, SensingMode};
 use hcas_core::Layer;
-use sensing_sim::world::SimUav;
-use sensing_sim::{PlacementError, World};
+use sensing_sim::{PlacementError, SensingModel, World};
 
 use crate::fleet_params::FleetParams;
-use crate::policy::Policy;
+use crate::stack::{StackInputs, UavStack};
 
 /// What to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunConfig {
-    pub policy: Policy,
+    /// Overrides every arbiter's `arbiter.policy` when set.
+    pub policy: Option<Policy>,
     pub sensing: SensingMode,
     /// Control cycles to run.
     pub steps: u64,
@@ -31,6 +33,22 @@ pub enum RunError {
         params: usize,
         scenario: usize,
     },
+    #[error(transparent)]
+    Dmpc(#[from] dmpc_controller::DmpcError),
+}
+
+/// What the layers did during a run (not ground truth: runtime statistics).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LayerStats {
+    /// Steps on which a selected layer had no valid answer and the next one flew.
+    pub fallbacks: u64,
+    /// DMPC steps solved, of which invalid (failed or over budget).
+    pub dmpc_solves: u64,
+    pub dmpc_invalid: u64,
+    /// Longest DMPC step [s] (wall clock).
+    pub dmpc_max_solve_s: f64,
+    /// Changes of reference path (detours planned and left).
+    pub reference_changes: u64,
 }
 
 /// The outcome of a run.
@@ -38,6 +56,7 @@ pub enum RunError {
 pub struct RunOutput {
     pub config: RunConfig,
     pub metrics: RunMetrics,
+    pub stats: LayerStats,
     /// Frames k = 0..=steps when `keep_frames`, else empty.
     pub frames: Vec<TruthFrame>,
 }
@@ -49,7 +68,7 @@ fn frame(world: &World, layers: &[Layer]) -> TruthFrame {
             .uavs()
             .iter()
             .zip(layers)
-            .map(|(u, &layer): (&SimUav, &Layer)| UavSample {
+            .map(|(u, &layer)| UavSample {
                 id: u.id,
                 state: u.state,
                 heading_rate_rad_s: u.last_heading_rate_rad_s,
@@ -75,36 +94,69 @@ pub fn run(
         });
     }
     let mut world = World::new(scenario, params.sim.vehicle, config.seed)?;
+    let model = SensingModel {
+        mode: config.sensing,
+        probabilities: params.sim.sensing,
+        regions: params.sim.regions,
+        seed: config.seed,
+    };
+    let mut stacks = scenario
+        .spec
+        .uavs
+        .iter()
+        .zip(&scenario.paths)
+        .zip(&params.uavs)
+        .map(|((u, path), p)| {
+            let mut p = p.clone();
+            if let Some(policy) = config.policy {
+                p.policy = policy;
+            }
+            UavStack::new(u.id, path.clone(), p)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let mut metrics = MetricsAccumulator::new(
         params.sim.regions.radius_safe_m,
         params.sim.vehicle.period_s,
         scenario.paths.clone(),
     );
-    let mut layers = vec![Layer::None; scenario.paths.len()];
+    let mut stats = LayerStats::default();
+    let mut layers = vec![Layer::None; stacks.len()];
     let mut frames = Vec::new();
+    let mut intents: Vec<Intent> = Vec::new();
+    let mut revisions = vec![0u32; stacks.len()];
     let first = frame(&world, &layers);
     metrics.add(&first);
     if config.keep_frames {
         frames.push(first);
     }
     for k in 0..config.steps {
-        let mut commands = Vec::with_capacity(layers.len());
-        for (i, uav) in world.uavs().iter().enumerate() {
-            let p = &params.uavs[i];
-            let (u, layer) = match config.policy {
-                Policy::TrackOnly => (
-                    path_planner::plos::heading_rate(
-                        &uav.state,
-                        &scenario.paths[i],
-                        &p.plos,
-                        &p.vehicle,
-                    ),
-                    Layer::Track,
-                ),
-            };
-            commands.push(u);
-            layers[i] = layer;
+        let obstacles = world.obstacles();
+        let mut commands = Vec::with_capacity(stacks.len());
+        let mut next_intents = Vec::with_capacity(stacks.len());
+        for (i, (stack, uav)) in stacks.iter_mut().zip(world.uavs()).enumerate() {
+            let detections = model.sense(k, uav.id, &uav.state, &obstacles);
+            let out = stack.step(&StackInputs {
+                step: k,
+                state: &uav.state,
+                last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
+                detections: &detections,
+                intents: &intents,
+            });
+            stats.fallbacks += u64::from(out.decision.fallbacks > 0);
+            if out.dmpc.solve_time_s > 0.0 {
+                stats.dmpc_solves += 1;
+                stats.dmpc_invalid += u64::from(!out.dmpc.valid);
+                stats.dmpc_max_solve_s = stats.dmpc_max_solve_s.max(out.dmpc.solve_time_s);
+            }
+            if out.reference_revision != revisions[i] {
+                revisions[i] = out.reference_revision;
+                stats.reference_changes += 1;
+            }
+            commands.push(out.decision.command.heading_rate_rad_s);
+            layers[i] = out.decision.command.layer;
+            next_intents.push(out.intent);
         }
+        intents = next_intents;
         world.advance(&commands);
         let f = frame(&world, &layers);
         metrics.add(&f);
@@ -116,6 +168,7 @@ pub fn run(
     Ok(RunOutput {
         config: *config,
         metrics: metrics.finish(),
+        stats,
         frames,
     })
 }

@@ -161,3 +161,88 @@ pub fn run_table(m: &RunMetrics) -> String {
     }
     s
 }
+
+/// The paper's Table 3/4 layout for two policies run on the same seeds: failures
+/// and mean collision-free distance per test, Summation and Mean rows; then the
+/// extra metrics of each policy.
+pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
+    let mut s = String::new();
+    let [a, b] = names;
+    let _ = writeln!(
+        s,
+        "| Test | Seed | Failures: {a} | Failures: {b} | Mean collision-free distance (m): {a} | Mean collision-free distance (m): {b} |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for (ra, rb) in results[0].iter().zip(results[1]) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            ra.test,
+            ra.seed,
+            ra.metrics.failures,
+            rb.metrics.failures,
+            collision_free(ra.metrics.mean_collision_free_distance_m),
+            collision_free(rb.metrics.mean_collision_free_distance_m),
+        );
+    }
+    let sum = |r: &[TestResult]| r.iter().map(|t| t.metrics.failures).sum::<u64>();
+    let mean_cfd = |r: &[TestResult]| {
+        let v: Option<Vec<f64>> = r
+            .iter()
+            .map(|t| t.metrics.mean_collision_free_distance_m)
+            .collect();
+        v.map(|v| v.iter().sum::<f64>() / v.len().max(1) as f64)
+    };
+    let _ = writeln!(
+        s,
+        "| Summation | | {} | {} | | |",
+        sum(results[0]),
+        sum(results[1])
+    );
+    let _ = writeln!(
+        s,
+        "| Mean | | {:.1} | {:.1} | {} | {} |",
+        sum(results[0]) as f64 / results[0].len().max(1) as f64,
+        sum(results[1]) as f64 / results[1].len().max(1) as f64,
+        collision_free(mean_cfd(results[0])),
+        collision_free(mean_cfd(results[1])),
+    );
+    let _ = writeln!(
+        s,
+        "\n| Policy | UAV–UAV failures | Static | Dynamic | Min separation (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Fallbacks |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for (name, r) in names.iter().zip(results) {
+        let n = r.len().max(1) as f64;
+        let total = |f: fn(&RunMetrics) -> u64| r.iter().map(|t| f(&t.metrics)).sum::<u64>();
+        let mean = |f: fn(&RunMetrics) -> f64| r.iter().map(|t| f(&t.metrics)).sum::<f64>() / n;
+        let share: Vec<String> = Layer::ALL[..4]
+            .iter()
+            .map(|l| {
+                format!(
+                    "{:.1}",
+                    100.0
+                        * r.iter()
+                            .map(|t| t.metrics.layer_share[l.code() as usize])
+                            .sum::<f64>()
+                        / n
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {} |",
+            total(|m| m.uav_uav_failures),
+            total(|m| m.static_failures),
+            total(|m| m.dynamic_failures),
+            r.iter()
+                .map(|t| t.metrics.min_separation_m)
+                .fold(f64::INFINITY, f64::min),
+            100.0 * mean(|m| m.path_length_overhead),
+            mean(|m| m.control_effort_rad2_s),
+            share.join(" / "),
+            r.iter().map(|t| t.stats.fallbacks).sum::<u64>(),
+        );
+    }
+    s
+}

@@ -61,7 +61,7 @@ fn paper_scenario_matches_the_papers_setting() {
 fn track_only_has_at_least_sixty_failures_per_test() {
     let (s, p) = load();
     let base = RunConfig {
-        policy: Policy::TrackOnly,
+        policy: Some(Policy::TrackOnly),
         sensing: SensingMode::Deterministic,
         steps: 5000,
         seed: 0,
@@ -86,7 +86,7 @@ fn track_only_has_at_least_sixty_failures_per_test() {
 fn runs_are_reproducible_per_seed() {
     let (s, p) = load();
     let cfg = |seed| RunConfig {
-        policy: Policy::TrackOnly,
+        policy: Some(Policy::TrackOnly),
         sensing: SensingMode::Probabilistic,
         steps: 600,
         seed,

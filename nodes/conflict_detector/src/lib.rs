@@ -1,0 +1,479 @@
+//! The library behind the `conflict_detector` node: the paper's "conflict detection
+//! based on motion prediction" and Algorithm 2's three flags.
+//!
+//! For each object of O_aug = neighbours ∪ sensed objects:
+//! - its **region** by its current surface distance d (Ω_i, Ω_m, Ω_o; see
+//!   [`hcas_core::regions`]);
+//! - its **predicted minimum distance** over the warning time τ_w: the UAV's own
+//!   predicted trajectory (the tracking roll-out, `cmd/track`) against the neighbour's
+//!   communicated intent of step k−1, or a constant-velocity prediction of a sensed
+//!   object, both piecewise linear between steps and compared interval by interval in
+//!   closed form, so a pass between two samples is not missed.
+//!
+//! A **conflict** (the paper's Definition 2) is an object whose predicted minimum
+//! distance within τ_w is ≤ R_s + `conflict_margin_m`, or that is already within R_s.
+//!
+//! Which own trajectory is predicted depends on the region (a choice of this
+//! project; the paper leaves it open): for Ω_o and Ω_m it is the tracking roll-out —
+//! "would resuming the reference path conflict?", so a resolution stays engaged
+//! until tracking is safe again; for Ω_i it is the plan being flown (the command
+//! applied at k−1, from the UAV's own intent) — "is the resolution in force
+//! failing?", so the reactive guard, the last guarantee, takes over from a middle
+//! layer whose plan still keeps clear only when that plan is about to fail. With
+//! no plan in force (or while tracking) the two are the same trajectory.
+//! Its region sets a flag: inner (Ω_i or a collision), middle (Ω_m), outer (Ω_o).
+//! Objects farther than R_o raise no flag yet.
+//!
+//! The **outer** flag also rises for a sensed static obstacle beyond R_m that blocks
+//! the reference path ahead: the closest point of the path within
+//! `path_check_length_m` ahead of the UAV lies within R_s + `path_margin_m` (the
+//! tracking-error margin) of the obstacle's surface. That is what the path planner
+//! replans around, long before the obstacle is close.
+
+pub mod geometry;
+
+use hcas_core::intent::Intent;
+use hcas_core::params::{ParamError, ParamSet};
+use hcas_core::path::ClosedPath;
+use hcas_core::regions::{Region, RegionParams};
+use hcas_core::{ObjectKind, ObjectSnapshot, UavState, VehicleParams};
+use nalgebra::Point2;
+
+/// Detector parameters (`conflict_detector.*`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorParams {
+    /// τ_w: how far ahead a collision makes a conflict [s] (> 0).
+    pub warning_time_s: f64,
+    /// Predicted separation below R_s + this is a conflict [m] (≥ 0).
+    pub conflict_margin_m: f64,
+    /// For Ω_i, judged on the plan being flown: a predicted separation below
+    /// R_s + this is a conflict [m] (≥ 0; keep it below the middle layer's own
+    /// margin, or a plan that keeps clear by that margin counts as failing).
+    pub plan_margin_m: f64,
+    /// Tracking-error margin of the path-blocking test [m] (≥ 0).
+    pub path_margin_m: f64,
+    /// Length of reference path ahead checked for blocking static obstacles [m] (> 0).
+    pub path_check_length_m: f64,
+}
+
+impl DetectorParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            warning_time_s: p.positive("conflict_detector.warning_time_s", "s")?,
+            conflict_margin_m: p.non_negative("conflict_detector.conflict_margin_m", "m")?,
+            plan_margin_m: p.non_negative("conflict_detector.plan_margin_m", "m")?,
+            path_margin_m: p.non_negative("conflict_detector.path_margin_m", "m")?,
+            path_check_length_m: p.positive("conflict_detector.path_check_length_m", "m")?,
+        })
+    }
+}
+
+/// One detected conflict.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conflict {
+    pub object_id: u32,
+    pub kind: ObjectKind,
+    pub region: Region,
+    /// Current surface distance [m].
+    pub distance_m: f64,
+    /// Minimum predicted surface distance within τ_w [m] (for a path-blocking static
+    /// obstacle: the distance from the reference path).
+    pub predicted_min_distance_m: f64,
+    /// Time from now to that minimum [s].
+    pub time_to_min_s: f64,
+    /// Whether this conflict is a static obstacle blocking the reference path.
+    pub blocks_path: bool,
+}
+
+/// The detector's answer at one step (the `ConflictStatus` message).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ConflictStatus {
+    pub outer: bool,
+    pub middle: bool,
+    pub inner: bool,
+    /// Sorted by time to minimum distance, most imminent first.
+    pub conflicts: Vec<Conflict>,
+}
+
+impl ConflictStatus {
+    pub fn any(&self) -> bool {
+        self.outer || self.middle || self.inner
+    }
+}
+
+/// Everything the detector reads at step k.
+#[derive(Debug, Clone, Copy)]
+pub struct DetectorInputs<'a> {
+    pub step: u64,
+    pub own_id: u32,
+    pub own: &'a UavState,
+    /// The tracking roll-out: own states at k+1, k+2, … (`cmd/track`'s prediction).
+    pub own_predicted: &'a [UavState],
+    /// The plan being flown: own states at k+1, k+2, … of the command applied at
+    /// k−1 (from the UAV's own intent); empty when there is none. Objects in Ω_i
+    /// are judged against it, see the crate doc.
+    pub own_plan: &'a [UavState],
+    pub reference: &'a ClosedPath,
+    /// Neighbours' intents stamped k−1 (the UAV's own intent, if present, is skipped).
+    pub intents: &'a [Intent],
+    /// Sensed static and dynamic obstacles.
+    pub detections: &'a [ObjectSnapshot],
+}
+
+/// Runs the detection of one step.
+pub fn detect(
+    inputs: &DetectorInputs,
+    params: &DetectorParams,
+    regions: &RegionParams,
+    vehicle: &VehicleParams,
+) -> ConflictStatus {
+    let period_s = vehicle.period_s;
+    let steps = ((params.warning_time_s / period_s).round() as usize).max(1);
+    // Own trajectories at k, k+1, …, k+τ_w/T: tracking, and the plan being flown.
+    let trajectory = |states: &[UavState]| -> Vec<Point2<f64>> {
+        std::iter::once(inputs.own.position())
+            .chain(states.iter().take(steps).map(|s| s.position()))
+            .collect()
+    };
+    let tracking = trajectory(inputs.own_predicted);
+    let plan = if inputs.own_plan.is_empty() {
+        tracking.clone()
+    } else {
+        trajectory(inputs.own_plan)
+    };
+    // Ω_i (and collisions) are judged on the plan being flown, the rest on tracking.
+    let inner = |distance: f64| distance <= regions.radius_inner_m;
+    let own_for = |distance: f64| if inner(distance) { &plan } else { &tracking };
+    let threshold = |distance: f64| {
+        let margin = if inner(distance) {
+            params.plan_margin_m
+        } else {
+            params.conflict_margin_m
+        };
+        regions.radius_safe_m + margin
+    };
+    let mut conflicts = Vec::new();
+
+    for intent in inputs.intents.iter().filter(|i| i.uav_id != inputs.own_id) {
+        let distance = (intent.position_at(inputs.step) - tracking[0]).norm();
+        let own = own_for(distance);
+        let other: Vec<Point2<f64>> = (0..own.len() as u64)
+            .map(|j| intent.position_at(inputs.step + j))
+            .collect();
+        let (d_min, t_min) = geometry::min_distance(own, &other, 0.0, period_s);
+        if let Some(c) = conflict(
+            intent.uav_id,
+            ObjectKind::Uav,
+            distance,
+            d_min,
+            t_min,
+            threshold(distance),
+            regions,
+        ) {
+            conflicts.push(c);
+        }
+    }
+    for o in inputs.detections {
+        let distance = o.distance_from(&tracking[0]);
+        let own = own_for(distance);
+        let other: Vec<Point2<f64>> = (0..own.len())
+            .map(|j| o.position + o.velocity * (j as f64 * period_s))
+            .collect();
+        let (d_min, t_min) = geometry::min_distance(own, &other, o.radius_m, period_s);
+        if let Some(c) = conflict(
+            o.id,
+            o.kind,
+            distance,
+            d_min,
+            t_min,
+            threshold(distance),
+            regions,
+        ) {
+            conflicts.push(c);
+        } else if o.kind == ObjectKind::Static && distance > regions.radius_middle_m {
+            if let Some(c) = blocking(inputs, o, distance, params, regions, vehicle) {
+                conflicts.push(c);
+            }
+        }
+    }
+    conflicts.sort_by(|a, b| {
+        a.time_to_min_s
+            .total_cmp(&b.time_to_min_s)
+            .then(a.object_id.cmp(&b.object_id))
+    });
+    let has = |r: &[Region]| conflicts.iter().any(|c| r.contains(&c.region));
+    ConflictStatus {
+        inner: has(&[Region::Inner, Region::Collision]),
+        middle: has(&[Region::Middle]),
+        outer: has(&[Region::Outer]),
+        conflicts,
+    }
+}
+
+fn conflict(
+    id: u32,
+    kind: ObjectKind,
+    distance: f64,
+    d_min: f64,
+    t_min: f64,
+    threshold: f64,
+    regions: &RegionParams,
+) -> Option<Conflict> {
+    let region = regions.classify(distance);
+    let in_region = matches!(
+        region,
+        Region::Collision | Region::Inner | Region::Middle | Region::Outer
+    );
+    (in_region && (d_min <= threshold || region == Region::Collision)).then_some(Conflict {
+        object_id: id,
+        kind,
+        region,
+        distance_m: distance,
+        predicted_min_distance_m: d_min,
+        time_to_min_s: t_min,
+        blocks_path: false,
+    })
+}
+
+/// A static obstacle beyond R_m whose surface comes within R_s + `path_margin_m` of
+/// the reference path ahead; reported in region Ω_o (even from up to R_d away).
+fn blocking(
+    inputs: &DetectorInputs,
+    o: &ObjectSnapshot,
+    distance: f64,
+    params: &DetectorParams,
+    regions: &RegionParams,
+    vehicle: &VehicleParams,
+) -> Option<Conflict> {
+    let path = inputs.reference;
+    let s0 = path.project(&inputs.own.position()).s_m;
+    let (centre, ahead) = path.closest_ahead(s0, params.path_check_length_m, &o.position);
+    let best = centre - o.radius_m;
+    (best <= regions.radius_safe_m + params.path_margin_m).then(|| Conflict {
+        object_id: o.id,
+        kind: o.kind,
+        region: Region::Outer,
+        distance_m: distance,
+        predicted_min_distance_m: best,
+        time_to_min_s: ahead / vehicle.speed_m_s,
+        blocks_path: true,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hcas_core::Layer;
+    use nalgebra::Vector2;
+
+    const VEHICLE: VehicleParams = VehicleParams {
+        speed_m_s: 19.0,
+        max_heading_rate_rad_s: 0.6,
+        period_s: 0.1,
+    };
+    const REGIONS: RegionParams = RegionParams {
+        radius_safe_m: 30.0,
+        radius_inner_m: 55.0,
+        radius_middle_m: 70.0,
+        radius_outer_m: 80.0,
+        radius_detect_m: 100.0,
+    };
+    const PARAMS: DetectorParams = DetectorParams {
+        warning_time_s: 5.0,
+        conflict_margin_m: 5.0,
+        plan_margin_m: 1.0,
+        path_margin_m: 5.0,
+        path_check_length_m: 150.0,
+    };
+
+    /// A long loop whose bottom edge is the x axis, flown eastwards.
+    fn line() -> ClosedPath {
+        let v = [
+            [-5000.0, 0.0],
+            [5000.0, 0.0],
+            [5000.0, 2000.0],
+            [-5000.0, 2000.0],
+        ];
+        ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap()
+    }
+
+    fn straight(start: UavState, steps: usize) -> Vec<UavState> {
+        VEHICLE.rollout(&start, &vec![0.0; steps])
+    }
+
+    /// The intent a neighbour flying straight from `start` sent at step k − 1.
+    fn intent(id: u32, k: u64, start: UavState) -> Intent {
+        let back = VEHICLE.step(&start, 0.0); // one step ahead is `start` advanced once
+        let prev = UavState::new(
+            2.0 * start.x - back.x,
+            2.0 * start.y - back.y,
+            start.heading,
+        );
+        Intent {
+            uav_id: id,
+            step: k - 1,
+            layer: Layer::Track,
+            dt_s: 0.1,
+            speed_m_s: 19.0,
+            state: prev,
+            predicted: std::iter::once(start).chain(straight(start, 60)).collect(),
+            controls: vec![0.0; 61],
+        }
+    }
+
+    fn run(own: UavState, intents: &[Intent], detections: &[ObjectSnapshot]) -> ConflictStatus {
+        run_with_plan(own, &[], intents, detections)
+    }
+
+    fn run_with_plan(
+        own: UavState,
+        plan: &[UavState],
+        intents: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> ConflictStatus {
+        let path = line();
+        let predicted = straight(own, 60);
+        let inputs = DetectorInputs {
+            step: 100,
+            own_id: 1,
+            own: &own,
+            own_predicted: &predicted,
+            own_plan: plan,
+            reference: &path,
+            intents,
+            detections,
+        };
+        detect(&inputs, &PARAMS, &REGIONS, &VEHICLE)
+    }
+
+    #[test]
+    fn head_on_neighbour_in_middle_region_is_a_middle_conflict() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let s = run(
+            own,
+            &[intent(
+                2,
+                100,
+                UavState::new(65.0, 0.0, std::f64::consts::PI),
+            )],
+            &[],
+        );
+        assert!(s.middle && !s.inner && !s.outer);
+        let c = s.conflicts[0];
+        assert_eq!(
+            (c.object_id, c.kind, c.region),
+            (2, ObjectKind::Uav, Region::Middle)
+        );
+        assert!((c.distance_m - 65.0).abs() < 1e-9);
+        assert!(c.predicted_min_distance_m < 1e-9);
+        assert!(
+            (c.time_to_min_s - 65.0 / 38.0).abs() < 1e-9,
+            "{}",
+            c.time_to_min_s
+        );
+    }
+
+    #[test]
+    fn parallel_neighbour_is_no_conflict_and_own_intent_is_ignored() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let s = run(
+            own,
+            &[
+                intent(2, 100, UavState::new(0.0, 50.0, 0.0)),
+                intent(1, 100, own),
+            ],
+            &[],
+        );
+        assert!(!s.any() && s.conflicts.is_empty());
+    }
+
+    #[test]
+    fn collision_sets_inner_even_when_diverging() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let s = run(
+            own,
+            &[intent(
+                3,
+                100,
+                UavState::new(-20.0, 5.0, std::f64::consts::PI),
+            )],
+            &[],
+        );
+        assert!(s.inner);
+        assert_eq!(s.conflicts[0].region, Region::Collision);
+    }
+
+    #[test]
+    fn crossing_bird_is_predicted_between_samples() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        // A bird 60 m ahead-left crossing southwards at 8 m/s: meets the UAV's line.
+        let bird = ObjectSnapshot {
+            id: 204,
+            kind: ObjectKind::Dynamic,
+            position: Point2::new(60.0, 10.0),
+            velocity: Vector2::new(0.0, -8.0),
+            radius_m: 2.0,
+        };
+        let s = run(own, &[], &[bird]);
+        assert!(s.middle, "{s:?}");
+        assert!(s.conflicts[0].predicted_min_distance_m < 30.0);
+    }
+
+    #[test]
+    fn static_obstacle_on_the_path_ahead_raises_outer_from_afar() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let building = |x: f64, y: f64| ObjectSnapshot {
+            id: 101,
+            kind: ObjectKind::Static,
+            position: Point2::new(x, y),
+            velocity: Vector2::zeros(),
+            radius_m: 15.0,
+        };
+        // Centre 110 m ahead, 20 m off the path: surface 5 m from the path, 96 m from the
+        // UAV (beyond R_o): the path is blocked, an outer conflict.
+        let s = run(own, &[], &[building(110.0, 20.0)]);
+        assert!(s.outer && !s.middle && !s.inner, "{s:?}");
+        assert!(s.conflicts[0].blocks_path);
+        assert!((s.conflicts[0].predicted_min_distance_m - 5.0).abs() < 0.05);
+        // Far from the path: nothing.
+        assert!(!run(own, &[], &[building(110.0, 80.0)]).any());
+        // Behind the UAV: nothing (only the path ahead is checked).
+        assert!(!run(own, &[], &[building(-110.0, 20.0)]).any());
+    }
+
+    #[test]
+    fn inner_region_is_judged_on_the_plan_being_flown() {
+        // A building ahead-left: tracking straight on passes 25 m from its surface (an
+        // inner conflict, 45 m away).
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let building = ObjectSnapshot {
+            id: 101,
+            kind: ObjectKind::Static,
+            position: Point2::new(40.0, 30.0),
+            velocity: Vector2::zeros(),
+            radius_m: 5.0,
+        };
+        assert!(run(own, &[], &[building]).inner);
+        // A plan in force that turns away hard (right) keeps clear: no inner flag.
+        let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
+        let s = run_with_plan(own, &plan, &[], &[building]);
+        assert!(!s.inner, "{s:?}");
+        // A plan that flies straight on fails: inner again.
+        assert!(run_with_plan(own, &straight(own, 50), &[], &[building]).inner);
+    }
+
+    #[test]
+    fn objects_beyond_the_outer_region_raise_no_flag() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let s = run(
+            own,
+            &[intent(
+                2,
+                100,
+                UavState::new(95.0, 0.0, std::f64::consts::PI),
+            )],
+            &[],
+        );
+        assert!(!s.any());
+    }
+}

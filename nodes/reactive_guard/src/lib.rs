@@ -1,0 +1,427 @@
+//! The library behind the `reactive_guard` node: the paper's inner layer (its eq. for
+//! u_i), the last guarantee of separation.
+//!
+//! # The law
+//! ```text
+//! u_i = ρ k_ψ ( ½ acos( v_ij·P_ij / (|v_ij||P_ij|) ) − π/4 ),   saturated to ±ω_max
+//! ```
+//! - `P_ij = p_j − p_i`: from UAV i to the threat j (the line of sight) [m].
+//! - `v_ij = v_i − v_j`: UAV i's velocity relative to the threat [m/s]; a static
+//!   obstacle has v_j = 0.
+//! - `θ` = the signed angle from P_ij to v_ij (counter-clockwise positive), so the
+//!   acos is |θ|: 0 on a collision course, π/2 when v_ij ⊥ P_ij (closest approach
+//!   now), π when moving straight apart.
+//! - `ρ = −sign(θ)`: for |θ| < π/2 the command turns v_ij away from the line of
+//!   sight (u has the sign of θ), with the largest rate k_ψπ/4 on a collision course
+//!   and none at closest approach; past it (|θ| > π/2) it turns back towards the
+//!   path-keeping tangent. Dead ahead (|θ| < `head_on_tolerance_rad`) the tie is
+//!   broken by a right-of-way: **turn right** (ρ = +1, u = −k_ψπ/4). Both UAVs of a
+//!   head-on pair see the other dead ahead, so both turn right and pass port to port.
+//! - `k_ψ` [1/s] turns the desired heading change into a rate; k_ψ ≤ ω_max/(π/4)
+//!   ≈ 0.76 keeps the law unsaturated.
+//!
+//! # More than one threat (a rule of this project; the paper defers to IEEE 8996560)
+//! 1. Threats are the conflicts in Ω_i (or already within R_s), most imminent first
+//!    (earliest predicted minimum distance).
+//! 2. The law is applied to the most imminent threat, giving the preferred command.
+//! 3. Never turn into another threat: with two or more threats, four candidates —
+//!    the preferred command, its mirror (the other turn direction), and ±ω_max — are
+//!    each held for `lookahead_s` and scored by the smallest predicted separation
+//!    from every object in conflict (all regions, neighbours along their intents,
+//!    sensed objects at constant velocity). The preferred command is kept unless
+//!    another candidate scores better by more than `switch_margin_m`.
+//!
+//! Its answer is `valid = false` when there is no inner threat (nothing to do).
+
+use conflict_detector::geometry::min_distance;
+use conflict_detector::{Conflict, ConflictStatus};
+use hcas_core::intent::Intent;
+use hcas_core::params::{ParamError, ParamSet};
+use hcas_core::regions::Region;
+use hcas_core::{ObjectKind, ObjectSnapshot, UavState, VehicleParams};
+use nalgebra::{Point2, Vector2};
+use std::f64::consts::FRAC_PI_4;
+
+/// Reactive-guard parameters (`reactive_guard.*`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReactiveParams {
+    /// k_ψ [1/s] (> 0).
+    pub gain_per_s: f64,
+    /// |θ| below this is "dead ahead": the right-of-way applies [rad] (≥ 0).
+    pub head_on_tolerance_rad: f64,
+    /// How long candidates are held when scoring them [s] (> 0).
+    pub lookahead_s: f64,
+    /// Score advantage another candidate needs to replace the law's choice [m] (≥ 0).
+    pub switch_margin_m: f64,
+}
+
+impl ReactiveParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            gain_per_s: p.positive("reactive_guard.gain_per_s", "1/s")?,
+            head_on_tolerance_rad: p.non_negative("reactive_guard.head_on_tolerance_rad", "rad")?,
+            lookahead_s: p.positive("reactive_guard.lookahead_s", "s")?,
+            switch_margin_m: p.non_negative("reactive_guard.switch_margin_m", "m")?,
+        })
+    }
+}
+
+/// A threat as the law sees it: where it is and how it moves now.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Threat {
+    pub id: u32,
+    pub kind: ObjectKind,
+    pub radius_m: f64,
+    /// Predicted centre positions at k, k+1, … (at least one).
+    pub track: Vec<Point2<f64>>,
+    /// Velocity now [m/s].
+    pub velocity: Vector2<f64>,
+}
+
+/// The layer's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReactiveCommand {
+    pub heading_rate_rad_s: f64,
+    /// Own states at k+1, … holding the command over the lookahead.
+    pub predicted: Vec<UavState>,
+    pub valid: bool,
+    /// The threat the law was applied to.
+    pub primary: Option<u32>,
+}
+
+/// The law for one threat: own state `own` at speed V, threat at `p_j` moving with `v_j`.
+pub fn law(
+    own: &UavState,
+    speed_m_s: f64,
+    p_j: &Point2<f64>,
+    v_j: &Vector2<f64>,
+    params: &ReactiveParams,
+    vehicle: &VehicleParams,
+) -> f64 {
+    let p_ij = p_j - own.position();
+    let v_ij = own.velocity(speed_m_s) - v_j;
+    if p_ij.norm() == 0.0 || v_ij.norm() == 0.0 {
+        return 0.0;
+    }
+    let theta = p_ij.perp(&v_ij).atan2(p_ij.dot(&v_ij));
+    let rho = if theta.abs() < params.head_on_tolerance_rad {
+        1.0
+    } else {
+        -theta.signum()
+    };
+    let cos = (v_ij.dot(&p_ij) / (v_ij.norm() * p_ij.norm())).clamp(-1.0, 1.0);
+    vehicle.saturate(rho * params.gain_per_s * (0.5 * cos.acos() - FRAC_PI_4))
+}
+
+/// Builds the threats of the conflicts (in their order) from intents and detections.
+pub fn threats(
+    step: u64,
+    conflicts: &[Conflict],
+    intents: &[Intent],
+    detections: &[ObjectSnapshot],
+    samples: usize,
+    period_s: f64,
+) -> Vec<Threat> {
+    conflicts
+        .iter()
+        .filter_map(|c| match c.kind {
+            ObjectKind::Uav => intents
+                .iter()
+                .find(|i| i.uav_id == c.object_id)
+                .map(|i| Threat {
+                    id: c.object_id,
+                    kind: c.kind,
+                    radius_m: 0.0,
+                    track: (0..samples as u64)
+                        .map(|j| i.position_at(step + j))
+                        .collect(),
+                    velocity: i.velocity_at(step),
+                }),
+            _ => detections
+                .iter()
+                .find(|o| o.id == c.object_id)
+                .map(|o| Threat {
+                    id: o.id,
+                    kind: o.kind,
+                    radius_m: o.radius_m,
+                    track: (0..samples)
+                        .map(|j| o.position + o.velocity * (j as f64 * period_s))
+                        .collect(),
+                    velocity: o.velocity,
+                }),
+        })
+        .collect()
+}
+
+/// The inner layer's command at step `step`.
+pub fn command(
+    step: u64,
+    own: &UavState,
+    status: &ConflictStatus,
+    intents: &[Intent],
+    detections: &[ObjectSnapshot],
+    params: &ReactiveParams,
+    vehicle: &VehicleParams,
+) -> ReactiveCommand {
+    let samples = ((params.lookahead_s / vehicle.period_s).round() as usize).max(1) + 1;
+    let all = threats(
+        step,
+        &status.conflicts,
+        intents,
+        detections,
+        samples,
+        vehicle.period_s,
+    );
+    let inner: Vec<&Threat> = status
+        .conflicts
+        .iter()
+        .filter(|c| matches!(c.region, Region::Inner | Region::Collision))
+        .filter_map(|c| all.iter().find(|t| t.id == c.object_id))
+        .collect();
+    let hold = |u: f64| vehicle.rollout(own, &vec![u; samples - 1]);
+    let Some(primary) = inner.first() else {
+        return ReactiveCommand {
+            heading_rate_rad_s: 0.0,
+            predicted: hold(0.0),
+            valid: false,
+            primary: None,
+        };
+    };
+    let preferred = law(
+        own,
+        vehicle.speed_m_s,
+        &primary.track[0],
+        &primary.velocity,
+        params,
+        vehicle,
+    );
+    let mut chosen = preferred;
+    if inner.len() > 1 {
+        let score = |u: f64| {
+            let path: Vec<Point2<f64>> = std::iter::once(own.position())
+                .chain(hold(u).iter().map(|s| s.position()))
+                .collect();
+            all.iter()
+                .map(|t| min_distance(&path, &t.track, t.radius_m, vehicle.period_s).0)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let w = vehicle.max_heading_rate_rad_s;
+        let base = score(preferred);
+        let best = [-preferred, w, -w]
+            .into_iter()
+            .map(|u| (score(u), u))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((s, u)) = best {
+            if s > base + params.switch_margin_m {
+                chosen = u;
+            }
+        }
+    }
+    ReactiveCommand {
+        heading_rate_rad_s: chosen,
+        predicted: hold(chosen),
+        valid: true,
+        primary: Some(primary.id),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    const VEHICLE: VehicleParams = VehicleParams {
+        speed_m_s: 19.0,
+        max_heading_rate_rad_s: 0.6,
+        period_s: 0.1,
+    };
+    const PARAMS: ReactiveParams = ReactiveParams {
+        gain_per_s: 0.6 / FRAC_PI_4,
+        head_on_tolerance_rad: 0.02,
+        lookahead_s: 3.0,
+        switch_margin_m: 1.0,
+    };
+
+    fn u(own: UavState, p: Point2<f64>, v: Vector2<f64>, params: &ReactiveParams) -> f64 {
+        law(&own, 19.0, &p, &v, params, &VEHICLE)
+    }
+
+    #[test]
+    fn zero_when_relative_velocity_is_perpendicular_to_the_line_of_sight() {
+        // Threat due north, own heading east, threat still: v_ij ⊥ P_ij.
+        let x = u(
+            UavState::new(0.0, 0.0, 0.0),
+            Point2::new(0.0, 50.0),
+            Vector2::zeros(),
+            &PARAMS,
+        );
+        assert!(x.abs() < 1e-12, "{x}");
+    }
+
+    #[test]
+    fn extremes_are_k_pi_over_4() {
+        let k = PARAMS.gain_per_s;
+        // Dead ahead, closing: right-of-way, turn right at k·π/4.
+        let dead = u(
+            UavState::new(0.0, 0.0, 0.0),
+            Point2::new(50.0, 0.0),
+            Vector2::zeros(),
+            &PARAMS,
+        );
+        assert!((dead + k * FRAC_PI_4).abs() < 1e-12, "{dead}");
+        // Almost dead ahead but the threat lies slightly right (θ > 0 beyond the
+        // tolerance): turn left, close to +k·π/4.
+        let p = Point2::new(50.0 * 0.1f64.cos(), -50.0 * 0.1f64.sin());
+        let left = u(UavState::new(0.0, 0.0, 0.0), p, Vector2::zeros(), &PARAMS);
+        assert!((left - k * (FRAC_PI_4 - 0.05)).abs() < 1e-9, "{left}");
+        // Moving straight apart: magnitude k·π/4 again.
+        let apart = u(
+            UavState::new(0.0, 0.0, PI),
+            Point2::new(50.0, 1e-3),
+            Vector2::zeros(),
+            &PARAMS,
+        );
+        assert!((apart.abs() - k * FRAC_PI_4).abs() < 1e-4, "{apart}");
+    }
+
+    #[test]
+    fn saturates_at_omega_max() {
+        let strong = ReactiveParams {
+            gain_per_s: 3.0,
+            ..PARAMS
+        };
+        let x = u(
+            UavState::new(0.0, 0.0, 0.0),
+            Point2::new(50.0, 0.0),
+            Vector2::zeros(),
+            &strong,
+        );
+        assert_eq!(x, -0.6);
+        // With k_ψ ≤ 0.76 the law never saturates.
+        for i in 0..360 {
+            let a = i as f64 * PI / 180.0;
+            let x = u(
+                UavState::new(0.0, 0.0, a),
+                Point2::new(40.0, 7.0),
+                Vector2::new(3.0, -1.0),
+                &PARAMS,
+            );
+            assert!(x.abs() <= 0.6 + 1e-12 && x.is_finite());
+        }
+    }
+
+    #[test]
+    fn both_uavs_of_a_head_on_pair_turn_right() {
+        let a = UavState::new(0.0, 0.0, 0.0);
+        let b = UavState::new(50.0, 0.0, PI);
+        let ua = u(a, b.position(), b.velocity(19.0), &PARAMS);
+        let ub = u(b, a.position(), a.velocity(19.0), &PARAMS);
+        assert!(ua < 0.0 && ub < 0.0, "{ua} {ub}");
+        assert_eq!(ua, ub);
+    }
+
+    #[test]
+    fn turns_away_from_the_side_the_threat_is_on() {
+        // Threat ahead-left closing: v_ij points right of the line of sight, θ < 0 ⇒ turn right.
+        let x = u(
+            UavState::new(0.0, 0.0, 0.0),
+            Point2::new(40.0, 15.0),
+            Vector2::zeros(),
+            &PARAMS,
+        );
+        assert!(x < 0.0);
+        let y = u(
+            UavState::new(0.0, 0.0, 0.0),
+            Point2::new(40.0, -15.0),
+            Vector2::zeros(),
+            &PARAMS,
+        );
+        assert!(y > 0.0);
+        assert!((x + y).abs() < 1e-12);
+    }
+
+    fn conflict(id: u32, kind: ObjectKind, region: Region, t: f64) -> Conflict {
+        Conflict {
+            object_id: id,
+            kind,
+            region,
+            distance_m: 45.0,
+            predicted_min_distance_m: 0.0,
+            time_to_min_s: t,
+            blocks_path: false,
+        }
+    }
+
+    fn obstacle(id: u32, x: f64, y: f64, r: f64) -> ObjectSnapshot {
+        ObjectSnapshot {
+            id,
+            kind: ObjectKind::Static,
+            position: Point2::new(x, y),
+            velocity: Vector2::zeros(),
+            radius_m: r,
+        }
+    }
+
+    #[test]
+    fn nothing_to_do_is_not_valid() {
+        let c = command(
+            0,
+            &UavState::new(0.0, 0.0, 0.0),
+            &ConflictStatus::default(),
+            &[],
+            &[],
+            &PARAMS,
+            &VEHICLE,
+        );
+        assert!(!c.valid && c.heading_rate_rad_s == 0.0 && c.primary.is_none());
+    }
+
+    #[test]
+    fn never_turns_into_a_second_threat() {
+        // Primary: a building dead ahead (law: turn right). A second building sits
+        // ahead-right, so turning right leads into it: the rule turns left instead.
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let detections = [obstacle(1, 50.0, 0.0, 5.0), obstacle(2, 45.0, -40.0, 10.0)];
+        let status = ConflictStatus {
+            inner: true,
+            conflicts: vec![
+                conflict(1, ObjectKind::Static, Region::Inner, 1.0),
+                conflict(2, ObjectKind::Static, Region::Inner, 2.0),
+            ],
+            ..Default::default()
+        };
+        let c = command(0, &own, &status, &[], &detections, &PARAMS, &VEHICLE);
+        assert!(c.valid && c.primary == Some(1));
+        assert!(c.heading_rate_rad_s > 0.0, "{}", c.heading_rate_rad_s);
+        // Without the second threat, the right-of-way turn right stands.
+        let alone = ConflictStatus {
+            inner: true,
+            conflicts: vec![status.conflicts[0]],
+            ..Default::default()
+        };
+        assert!(
+            command(0, &own, &alone, &[], &detections[..1], &PARAMS, &VEHICLE).heading_rate_rad_s
+                < 0.0
+        );
+    }
+
+    #[test]
+    fn middle_region_conflicts_alone_do_not_activate_the_layer() {
+        let status = ConflictStatus {
+            middle: true,
+            conflicts: vec![conflict(1, ObjectKind::Static, Region::Middle, 1.0)],
+            ..Default::default()
+        };
+        let c = command(
+            0,
+            &UavState::new(0.0, 0.0, 0.0),
+            &status,
+            &[],
+            &[obstacle(1, 65.0, 0.0, 2.0)],
+            &PARAMS,
+            &VEHICLE,
+        );
+        assert!(!c.valid);
+        assert_eq!(c.predicted.len(), 30);
+    }
+}
