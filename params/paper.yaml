@@ -65,7 +65,9 @@
       input_weight_s2_per_rad2: 10.0   # r_u on (u − u_ref)², u_ref the path's own heading rate [s²/rad²]
       input_rate_weight_s2_per_rad2: 100.0   # r_du on (u_j − u_{j−1})² [s²/rad²]
       slack_weight_per_m2: 10000.0     # w_σ on each squared half-plane slack [1/m²]
-      time_budget_s: 0.05              # a step slower than this is invalid (the arbiter falls back) [s]
+      time_budget_s: 1.0               # a step slower than this is invalid (the arbiter falls back); far above
+                                       # the ~1 ms solves so that lockstep and in-process runs never depend on
+                                       # machine load (a 50 ms budget did, on this shared machine) [s]
 
 /**/conflict_detector:
   ros__parameters:

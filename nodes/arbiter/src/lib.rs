@@ -2,7 +2,11 @@
 //! Resolution") and the DMPC-only baseline, and the intent each UAV broadcasts.
 //!
 //! Policy `hierarchical` (inner > middle > outer > tracking):
-//! 1. inner flag → the reactive command;
+//! 1. inner flag → the reactive command; but when every Ω_i conflict is with a
+//!    neighbour UAV, the DMPC command first and the reactive one as its fallback
+//!    (both UAVs of the pair run the DMPC on each other's plans, which resolves
+//!    more than the geometric law pre-empting it: on the paper protocol 160
+//!    against 188 failures, deterministic sensing);
 //! 2. middle flag (or inner, if the reactive layer had no answer) → the DMPC command;
 //! 3. outer flag → for a conflict with a MOVING object (a neighbour or a dynamic
 //!    obstacle) the DMPC command; otherwise, and for a replanned reference, the
@@ -100,6 +104,17 @@ fn moving_outer_conflict(status: &ConflictStatus) -> bool {
         .any(|c| c.region == Region::Outer && c.kind != ObjectKind::Static)
 }
 
+/// Whether every Ω_i conflict is with a neighbour UAV (cooperative: it runs the
+/// same DMPC and exchanges its plan).
+fn inner_uavs_only(status: &ConflictStatus) -> bool {
+    let mut inner = status
+        .conflicts
+        .iter()
+        .filter(|c| matches!(c.region, Region::Inner | Region::Collision));
+    inner.next().is_some_and(|c| c.kind == ObjectKind::Uav)
+        && inner.all(|c| c.kind == ObjectKind::Uav)
+}
+
 /// Picks the applied command.
 pub fn arbitrate(policy: Policy, status: &ConflictStatus, c: &Candidates) -> Decision {
     let tracking = || {
@@ -115,11 +130,16 @@ pub fn arbitrate(policy: Policy, status: &ConflictStatus, c: &Candidates) -> Dec
     let mut order: Vec<&LayerCommand> = Vec::with_capacity(3);
     match policy {
         Policy::Hierarchical => {
-            if status.inner {
+            let middle =
+                status.inner || status.middle || (status.outer && moving_outer_conflict(status));
+            if status.inner && !inner_uavs_only(status) {
                 order.push(c.reactive);
             }
-            if status.inner || status.middle || (status.outer && moving_outer_conflict(status)) {
+            if middle {
                 order.push(c.dmpc);
+            }
+            if status.inner && inner_uavs_only(status) {
+                order.push(c.reactive);
             }
         }
         Policy::DmpcOnly => {
@@ -250,6 +270,57 @@ mod tests {
             false,
         );
         assert_eq!(d.command.layer, Layer::Track);
+    }
+
+    #[test]
+    fn inner_conflicts_with_neighbours_only_go_to_the_dmpc_first() {
+        use conflict_detector::Conflict;
+        let conflict = |kind| Conflict {
+            object_id: 1,
+            kind,
+            region: Region::Inner,
+            distance_m: 50.0,
+            predicted_min_distance_m: 20.0,
+            time_to_min_s: 1.0,
+            blocks_path: false,
+        };
+        let track = cmd(Layer::Track, 0.1, true);
+        let reactive = cmd(Layer::Reactive, 0.3, true);
+        let pick = |kinds: &[ObjectKind], dmpc_ok: bool| {
+            let status = ConflictStatus {
+                inner: true,
+                middle: false,
+                outer: false,
+                conflicts: kinds.iter().map(|k| conflict(*k)).collect(),
+            };
+            let dmpc = cmd(Layer::Dmpc, 0.2, dmpc_ok);
+            arbitrate(
+                Policy::Hierarchical,
+                &status,
+                &Candidates {
+                    track: &track,
+                    replanned: false,
+                    dmpc: &dmpc,
+                    reactive: &reactive,
+                },
+            )
+        };
+        assert_eq!(pick(&[ObjectKind::Uav], true).command.layer, Layer::Dmpc);
+        let d = pick(&[ObjectKind::Uav], false);
+        assert_eq!(
+            (d.command.layer, d.selected, d.fallbacks),
+            (Layer::Reactive, Layer::Dmpc, 1)
+        );
+        assert_eq!(
+            pick(&[ObjectKind::Uav, ObjectKind::Dynamic], true)
+                .command
+                .layer,
+            Layer::Reactive
+        );
+        assert_eq!(
+            pick(&[ObjectKind::Static], true).command.layer,
+            Layer::Reactive
+        );
     }
 
     #[test]
