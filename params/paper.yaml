@@ -5,6 +5,13 @@
 /**:
   ros__parameters:
     period_s: 0.1                      # T, control and sampling period [s]
+    policy: hierarchical               # hierarchical | dmpc_only (the paper's baseline) | track_only; read by the
+                                       # arbiter, and by path_planner and dmpc_controller (which layers exist)
+    stepping:                          # how the DDS nodes step (the in-process runner is always lockstep)
+      mode: lockstep                   # lockstep: each node waits for its inputs of step k | realtime: wall clock
+      timeout_s: 30.0                  # lockstep: an input missing this long is an error naming node, topic, step [s]
+      deadline_s: 0.05                 # realtime: the arbiter publishes cmd this long after state(k), with what answered [s]
+      wait_for_recorder: false         # sensing_sim starts once /world/truth has a subscriber (hcas launch sets it when recording)
     uav:
       speed_m_s: 19.0                  # V, constant cruise speed [m/s]
       max_heading_rate_rad_s: 0.6      # ω_max, |u| bound [rad/s]
@@ -44,15 +51,16 @@
       standoff_attempts: 3             # standoffs tried per side
       stretch_attempts: 3              # stretches tried per standoff
       sample_step_m: 0.25              # spline sampling (parameter step) for the checks and the resampled path [m]
+      abandon_distance_m: 40.0         # a detour the UAV is farther than this from is abandoned (another layer took it away) [m]
       retry_interval_s: 1.0            # a failed replan is retried after this (sooner if the blockers change) [s]
 
 /**/dmpc_controller:
   ros__parameters:
     dmpc:                              # distributed MPC, middle layer (all choices; see nodes/dmpc_controller)
-      horizon_steps: 20                # N: prediction horizon [steps of T] (N·T = 2 s)
+      horizon_steps: 30                # N: prediction horizon [steps of T] (N·T = 3 s)
       scp_iterations: 1                # most SCP iterations (QPs) per step: 1, the shifted plan is already close
       scp_tolerance_rad_s: 0.01        # SCP stops once no input moves more than this [rad/s]
-      warning_time_s: 2.0              # τ_w: objects that cannot conflict within τ_w get no half-plane [s] (≤ N·T)
+      warning_time_s: 3.0              # τ_w: objects that cannot conflict within τ_w get no half-plane [s] (≤ N·T)
       separation_margin_m: 5.0         # half-planes keep R_s + margin (+ obstacle radius) [m]
       neighbour_normal_rotation_rad: 0.349   # 20° CCW tilt of neighbour half-planes: head-on pairs both turn right [rad]
       neighbour_give_way_rotation_max_rad: 1.309  # up to 75° for a converging neighbour ahead-right: pass behind it [rad]
@@ -77,6 +85,9 @@
       plan_margin_m: 1.0               # Ω_i, judged on the plan in force: ≤ R_s + this is a conflict (< the DMPC margin) [m]
       path_margin_m: 5.0               # outer flag: a static obstacle within R_s + this of the path ahead [m]
       path_check_length_m: 200.0       # path ahead checked for blocking static obstacles [m]
+      early_range_m: 200.0             # moving objects beyond R_o up to this range, predicted to conflict, are Ω_o conflicts (≤ R_o: off) [m]
+      resolution_deviation_m: 1.0      # a resolution is in force when the flown plan departs from tracking by more than this [m]
+      release_margin_m: 0.0            # hysteresis: with a resolution in force, tracking must clear R_s + conflict margin + this [m]
 
 /**/reactive_guard:
   ros__parameters:
@@ -85,8 +96,4 @@
       head_on_tolerance_rad: 0.02      # |θ| below this is dead ahead: both turn right [rad]
       lookahead_s: 3.0                 # candidates held this long when several threats compete [s]
       switch_margin_m: 1.0             # another candidate must beat the law's by this [m]
-
-/**/arbiter:
-  ros__parameters:
-    arbiter:
-      policy: hierarchical             # hierarchical | dmpc_only | track_only
+      score_single_threat: true        # score the candidates (law, mirror, ±ω_max) against a single threat too

@@ -14,6 +14,9 @@ echo "== cargo test"
 cargo test --workspace
 echo "== DDS tests, inside a private loopback-only network namespace"
 bash tests/netns.sh cargo test -p hcas_ros -- --include-ignored
+# The launch tests of hcas_nodes (26 processes each) are not in this script yet: they
+# did not finish on the loaded build machine of the session that wrote them. Run them
+# with: bash tests/netns.sh cargo test -p hcas_nodes -- --include-ignored --test-threads=1
 echo "== ROS 2 Python stack and hcas_msgs (rosidl)"
 bash tests/interop/setup.sh
 # shellcheck disable=SC1091

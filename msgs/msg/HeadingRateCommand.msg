@@ -14,4 +14,5 @@ uint8 layer             # TRACK, PATH, DMPC, REACTIVE or NONE: who produced it
 float64 heading_rate    # [rad/s] commanded heading rate u, counter-clockwise positive, |u| <= omega_max
 bool valid              # false if the layer has nothing to propose this step (heading_rate is then unused)
 State2D[] predicted     # [m, m, rad] predicted states at steps k+1, k+2, ... (may be empty)
+float64[] controls      # [rad/s] the plan's heading rates: controls[j] flies step k+j to k+j+1 (may be empty)
 float64 solve_time      # [s] wall-clock time the layer spent computing the command

@@ -139,9 +139,11 @@ fn every_type_round_trips() {
         ReferencePath => ReferencePath {
             header: header("world"),
             uav_id: 1,
+            step: 12,
             revision: 7,
             replanned: true,
             points: (0..100).map(|i| pose(f64::from(i) * 1.9, 0.0, 0.0)).collect(),
+            spacing: 1.9,
         },
         Conflict => Conflict {
             object_id: 5,
@@ -150,6 +152,7 @@ fn every_type_round_trips() {
             distance: 40.0,
             predicted_min_distance: 31.5,
             time_to_min: 1.2,
+            blocks_path: true,
         },
         ConflictStatus => ConflictStatus {
             header: header(""),
@@ -168,6 +171,7 @@ fn every_type_round_trips() {
             heading_rate: -0.6,
             valid: true,
             predicted: vec![pose(0.0, 1.0, 2.0)],
+            controls: vec![-0.6],
             solve_time: 0.003,
         },
         Intent => Intent {

@@ -31,7 +31,7 @@ use hcas_core::intent::Intent;
 use hcas_core::regions::Region;
 use hcas_core::{Layer, LayerCommand, ObjectKind, UavState};
 
-/// Arbitration policy (parameter `arbiter.policy`).
+/// Arbitration policy (parameter `policy`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Policy {
     Hierarchical,

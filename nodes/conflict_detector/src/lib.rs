@@ -21,8 +21,23 @@
 //! failing?", so the reactive guard, the last guarantee, takes over from a middle
 //! layer whose plan still keeps clear only when that plan is about to fail. With
 //! no plan in force (or while tracking) the two are the same trajectory.
+//! An object in Ω_i whose plan in force keeps clear but to which resuming
+//! tracking would conflict is reported as a **middle** conflict: the middle layer
+//! keeps it (without this, tracking flew every other step and the layers
+//! alternated cycle by cycle). While a resolution is in force (the plan departs
+//! from the tracking roll-out by more than `resolution_deviation_m`), tracking
+//! must clear R_s + `conflict_margin_m` + `release_margin_m` to release a conflict.
 //! Its region sets a flag: inner (Ω_i or a collision), middle (Ω_m), outer (Ω_o).
-//! Objects farther than R_o raise no flag yet.
+//!
+//! **Early warning of moving objects** (a choice of this project): a neighbour UAV
+//! (known through its communicated intent, at any range) or a sensed dynamic
+//! obstacle farther than R_o but within `early_range_m` whose predicted minimum
+//! distance (tracking roll-out, `conflict_margin_m`) is a conflict is reported in
+//! Ω_o too, so the layer that takes moving conflicts up (the DMPC) starts before
+//! the object is inside R_o. At the paper's radii a head-on pair of UAVs closes at
+//! 38 m/s: from R_o = 80 m it has 1.3 s to open 30 m, which turning at ω_max
+//! cannot do. `early_range_m` ≤ R_o switches this off; sensed objects are only
+//! known within R_d anyway. Other objects farther than R_o raise no flag.
 //!
 //! The **outer** flag also rises for a sensed static obstacle beyond R_m that blocks
 //! the reference path ahead: the closest point of the path within
@@ -54,6 +69,17 @@ pub struct DetectorParams {
     pub path_margin_m: f64,
     /// Length of reference path ahead checked for blocking static obstacles [m] (> 0).
     pub path_check_length_m: f64,
+    /// Moving objects (neighbours, dynamic obstacles) beyond R_o but within this
+    /// range are reported as Ω_o conflicts when predicted to conflict [m] (≥ 0;
+    /// ≤ R_o: off). See the crate doc.
+    pub early_range_m: f64,
+    /// A resolution is in force when the plan being flown departs from the tracking
+    /// roll-out by more than this anywhere within τ_w [m] (> 0).
+    pub resolution_deviation_m: f64,
+    /// While a resolution is in force, a conflict is released only once resuming
+    /// tracking keeps R_s + `conflict_margin_m` + this [m] (≥ 0): hysteresis, so
+    /// the layers do not alternate step by step at the boundary.
+    pub release_margin_m: f64,
 }
 
 impl DetectorParams {
@@ -64,6 +90,9 @@ impl DetectorParams {
             plan_margin_m: p.non_negative("conflict_detector.plan_margin_m", "m")?,
             path_margin_m: p.non_negative("conflict_detector.path_margin_m", "m")?,
             path_check_length_m: p.positive("conflict_detector.path_check_length_m", "m")?,
+            early_range_m: p.non_negative("conflict_detector.early_range_m", "m")?,
+            resolution_deviation_m: p.positive("conflict_detector.resolution_deviation_m", "m")?,
+            release_margin_m: p.non_negative("conflict_detector.release_margin_m", "m")?,
         })
     }
 }
@@ -141,54 +170,89 @@ pub fn detect(
     } else {
         trajectory(inputs.own_plan)
     };
-    // Ω_i (and collisions) are judged on the plan being flown, the rest on tracking.
-    let inner = |distance: f64| distance <= regions.radius_inner_m;
-    let own_for = |distance: f64| if inner(distance) { &plan } else { &tracking };
-    let threshold = |distance: f64| {
-        let margin = if inner(distance) {
-            params.plan_margin_m
-        } else {
-            params.conflict_margin_m
+    // A resolution is in force when the plan being flown departs from the tracking
+    // roll-out; then conflicts are released only with `release_margin_m` to spare.
+    let resolving = plan
+        .iter()
+        .zip(&tracking)
+        .any(|(a, b)| (a - b).norm() > params.resolution_deviation_m);
+    let release = if resolving {
+        params.release_margin_m
+    } else {
+        0.0
+    };
+    let tracking_threshold = regions.radius_safe_m + params.conflict_margin_m + release;
+    let plan_threshold = regions.radius_safe_m + params.plan_margin_m;
+    // One object: `other(j)` is its predicted centre at step k + j.
+    let assess = |id: u32,
+                  kind: ObjectKind,
+                  distance: f64,
+                  radius: f64,
+                  early: f64,
+                  other: &dyn Fn(usize) -> Point2<f64>|
+     -> Option<Conflict> {
+        let mut region = regions.classify(distance);
+        if distance > regions.radius_outer_m && distance <= early {
+            region = Region::Outer;
+        }
+        if !matches!(
+            region,
+            Region::Collision | Region::Inner | Region::Middle | Region::Outer
+        ) {
+            return None;
+        }
+        let min_along = |own: &[Point2<f64>]| {
+            let o: Vec<Point2<f64>> = (0..own.len()).map(other).collect();
+            geometry::min_distance(own, &o, radius, period_s)
         };
-        regions.radius_safe_m + margin
+        let make = |region: Region, (d_min, t_min): (f64, f64)| Conflict {
+            object_id: id,
+            kind,
+            region,
+            distance_m: distance,
+            predicted_min_distance_m: d_min,
+            time_to_min_s: t_min,
+            blocks_path: false,
+        };
+        if matches!(region, Region::Collision | Region::Inner) {
+            let on_plan = min_along(&plan);
+            if region == Region::Collision || on_plan.0 <= plan_threshold {
+                return Some(make(region, on_plan));
+            }
+            // The plan in force keeps clear: the middle layer keeps the conflict
+            // while resuming tracking would still conflict.
+            let on_tracking = min_along(&tracking);
+            return (on_tracking.0 <= tracking_threshold)
+                .then(|| make(Region::Middle, on_tracking));
+        }
+        let on_tracking = min_along(&tracking);
+        (on_tracking.0 <= tracking_threshold).then(|| make(region, on_tracking))
     };
     let mut conflicts = Vec::new();
 
     for intent in inputs.intents.iter().filter(|i| i.uav_id != inputs.own_id) {
         let distance = (intent.position_at(inputs.step) - tracking[0]).norm();
-        let own = own_for(distance);
-        let other: Vec<Point2<f64>> = (0..own.len() as u64)
-            .map(|j| intent.position_at(inputs.step + j))
-            .collect();
-        let (d_min, t_min) = geometry::min_distance(own, &other, 0.0, period_s);
-        if let Some(c) = conflict(
+        let at = |j: usize| intent.position_at(inputs.step + j as u64);
+        if let Some(c) = assess(
             intent.uav_id,
             ObjectKind::Uav,
             distance,
-            d_min,
-            t_min,
-            threshold(distance),
-            regions,
+            0.0,
+            params.early_range_m,
+            &at,
         ) {
             conflicts.push(c);
         }
     }
     for o in inputs.detections {
         let distance = o.distance_from(&tracking[0]);
-        let own = own_for(distance);
-        let other: Vec<Point2<f64>> = (0..own.len())
-            .map(|j| o.position + o.velocity * (j as f64 * period_s))
-            .collect();
-        let (d_min, t_min) = geometry::min_distance(own, &other, o.radius_m, period_s);
-        if let Some(c) = conflict(
-            o.id,
-            o.kind,
-            distance,
-            d_min,
-            t_min,
-            threshold(distance),
-            regions,
-        ) {
+        let early = if o.kind == ObjectKind::Static {
+            0.0
+        } else {
+            params.early_range_m
+        };
+        let at = |j: usize| o.position + o.velocity * (j as f64 * period_s);
+        if let Some(c) = assess(o.id, o.kind, distance, o.radius_m, early, &at) {
             conflicts.push(c);
         } else if o.kind == ObjectKind::Static && distance > regions.radius_middle_m {
             if let Some(c) = blocking(inputs, o, distance, params, regions, vehicle) {
@@ -208,31 +272,6 @@ pub fn detect(
         outer: has(&[Region::Outer]),
         conflicts,
     }
-}
-
-fn conflict(
-    id: u32,
-    kind: ObjectKind,
-    distance: f64,
-    d_min: f64,
-    t_min: f64,
-    threshold: f64,
-    regions: &RegionParams,
-) -> Option<Conflict> {
-    let region = regions.classify(distance);
-    let in_region = matches!(
-        region,
-        Region::Collision | Region::Inner | Region::Middle | Region::Outer
-    );
-    (in_region && (d_min <= threshold || region == Region::Collision)).then_some(Conflict {
-        object_id: id,
-        kind,
-        region,
-        distance_m: distance,
-        predicted_min_distance_m: d_min,
-        time_to_min_s: t_min,
-        blocks_path: false,
-    })
 }
 
 /// A static obstacle beyond R_m whose surface comes within R_s + `path_margin_m` of
@@ -284,6 +323,9 @@ mod tests {
         plan_margin_m: 1.0,
         path_margin_m: 5.0,
         path_check_length_m: 150.0,
+        early_range_m: 0.0,
+        resolution_deviation_m: 1.0,
+        release_margin_m: 0.0,
     };
 
     /// A long loop whose bottom edge is the x axis, flown eastwards.
@@ -458,8 +500,73 @@ mod tests {
         let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
         let s = run_with_plan(own, &plan, &[], &[building]);
         assert!(!s.inner, "{s:?}");
+        // ... but resuming tracking would still conflict: the middle layer keeps it.
+        assert!(s.middle && s.conflicts[0].region == Region::Middle, "{s:?}");
         // A plan that flies straight on fails: inner again.
         assert!(run_with_plan(own, &straight(own, 50), &[], &[building]).inner);
+    }
+
+    #[test]
+    fn moving_objects_predicted_to_conflict_are_outer_conflicts_within_the_early_range() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let neighbour = [intent(
+            2,
+            100,
+            UavState::new(150.0, 0.0, std::f64::consts::PI),
+        )];
+        let bird = ObjectSnapshot {
+            id: 204,
+            kind: ObjectKind::Dynamic,
+            position: Point2::new(95.0, 0.0),
+            velocity: Vector2::new(-8.0, 0.0),
+            radius_m: 2.0,
+        };
+        let building = ObjectSnapshot {
+            id: 101,
+            kind: ObjectKind::Static,
+            position: Point2::new(95.0, 60.0),
+            velocity: Vector2::zeros(),
+            radius_m: 15.0,
+        };
+        let early = DetectorParams {
+            early_range_m: 200.0,
+            ..PARAMS
+        };
+        let path = line();
+        let predicted = straight(own, 60);
+        let detect_with =
+            |intents: &[Intent], detections: &[ObjectSnapshot], p: &DetectorParams| {
+                detect(
+                    &DetectorInputs {
+                        step: 100,
+                        own_id: 1,
+                        own: &own,
+                        own_predicted: &predicted,
+                        own_plan: &[],
+                        reference: &path,
+                        intents,
+                        detections,
+                    },
+                    p,
+                    &REGIONS,
+                    &VEHICLE,
+                )
+            };
+        let s = detect_with(&neighbour, &[bird, building], &early);
+        assert!(s.outer && !s.middle && !s.inner, "{s:?}");
+        let ids: Vec<u32> = s.conflicts.iter().map(|c| c.object_id).collect();
+        assert_eq!(ids.len(), 2, "{s:?}");
+        assert!(ids.contains(&2) && ids.contains(&204), "{s:?}");
+        assert!(s.conflicts.iter().all(|c| c.region == Region::Outer));
+        // Switched off (range ≤ R_o): nothing beyond R_o.
+        assert!(!detect_with(&neighbour, &[bird, building], &PARAMS).any());
+        // Beyond the range: nothing.
+        let far = [intent(
+            2,
+            100,
+            UavState::new(250.0, 0.0, std::f64::consts::PI),
+        )];
+        assert!(!detect_with(&far, &[], &early).any());
     }
 
     #[test]

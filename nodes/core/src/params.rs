@@ -53,6 +53,24 @@ impl ParamValue {
         }
     }
 
+    /// The YAML value (inverse of the file and command-line parsing: a double stays
+    /// a double, `19.0`, never `19`).
+    pub fn to_yaml(&self) -> Value {
+        fn seq<T: Clone>(v: &[T], f: impl Fn(T) -> Value) -> Value {
+            Value::Sequence(v.iter().cloned().map(f).collect())
+        }
+        match self {
+            ParamValue::Bool(b) => Value::Bool(*b),
+            ParamValue::Integer(i) => Value::Number((*i).into()),
+            ParamValue::Double(d) => Value::Number((*d).into()),
+            ParamValue::String(s) => Value::String(s.clone()),
+            ParamValue::BoolArray(v) => seq(v, Value::Bool),
+            ParamValue::IntegerArray(v) => seq(v, |i| Value::Number(i.into())),
+            ParamValue::DoubleArray(v) => seq(v, |d| Value::Number(d.into())),
+            ParamValue::StringArray(v) => seq(v, Value::String),
+        }
+    }
+
     /// Parses a value written on the command line (`-p name:=value`) with YAML rules.
     pub fn parse_cli(text: &str) -> Result<Self, String> {
         let value: Value = serde_yaml_ng::from_str(text).map_err(|e| e.to_string())?;
@@ -377,6 +395,25 @@ fn flatten(
     Ok(())
 }
 
+/// The text of a parameter file with one `/**` section setting `values` (dotted
+/// names as keys, which rcl and [`ParamFile::parse`] read as nested ones): how
+/// `hcas launch` hands `-p` overrides to every node, since a node refuses a `-p`
+/// it does not read.
+pub fn overrides_file_text(values: &[(String, ParamValue)]) -> String {
+    let mut params = serde_yaml_ng::Mapping::new();
+    for (k, v) in values {
+        params.insert(Value::String(k.clone()), v.to_yaml());
+    }
+    let mut section = serde_yaml_ng::Mapping::new();
+    section.insert(
+        Value::String("ros__parameters".into()),
+        Value::Mapping(params),
+    );
+    let mut root = serde_yaml_ng::Mapping::new();
+    root.insert(Value::String("/**".into()), Value::Mapping(section));
+    serde_yaml_ng::to_string(&Value::Mapping(root)).expect("a mapping of scalars serializes")
+}
+
 /// rcl's node-name matching: `*` matches one name token, `**` zero or more.
 pub fn node_pattern_matches(pattern: &str, node_fqn: &str) -> bool {
     fn tokens(s: &str) -> Vec<&str> {
@@ -540,6 +577,21 @@ impl ParamSet {
         }
     }
 
+    /// A string parameter satisfying `valid`, described by `expected`.
+    pub fn string_where(
+        &self,
+        key: &str,
+        expected: &str,
+        valid: impl Fn(&str) -> bool,
+    ) -> Result<String, ParamError> {
+        let (value, origin) = self.lookup(key, expected)?;
+        match value {
+            ParamValue::String(s) if valid(s) => Ok(s.clone()),
+            ParamValue::String(s) => Err(self.invalid(key, origin, &format!("'{s}'"), expected)),
+            other => Err(self.wrong_type(key, origin, other, expected)),
+        }
+    }
+
     /// A string parameter that is one of `choices`.
     pub fn choice<'c>(&self, key: &str, choices: &[&'c str]) -> Result<&'c str, ParamError> {
         let expected = format!("one of {}", choices.join(", "));
@@ -610,6 +662,28 @@ sensing_sim:
         assert!(!node_pattern_matches("/uav1/arbiter", "/uav2/arbiter"));
         assert!(node_pattern_matches("/sensing_sim", "/sensing_sim"));
         assert!(!node_pattern_matches("/sensing_sim", "/uav1/sensing_sim"));
+    }
+
+    #[test]
+    fn overrides_file_round_trips_every_type() {
+        let values = vec![
+            ("uav.speed_m_s".to_string(), ParamValue::Double(19.0)),
+            ("steps".to_string(), ParamValue::Integer(600)),
+            ("policy".to_string(), ParamValue::String("dmpc_only".into())),
+            ("flag".to_string(), ParamValue::Bool(true)),
+            ("ids".to_string(), ParamValue::IntegerArray(vec![1, 2])),
+            ("gains".to_string(), ParamValue::DoubleArray(vec![1.0, 0.5])),
+        ];
+        let text = overrides_file_text(&values);
+        let f = ParamFile::parse(&text, "generated.yaml").unwrap();
+        let set = ParamSet::resolve(&[f], "/uav1/arbiter");
+        for (k, v) in &values {
+            assert_eq!(
+                set.iter().find(|(n, _)| *n == k).map(|(_, x)| x),
+                Some(v),
+                "{k} in {text}"
+            );
+        }
     }
 
     #[test]

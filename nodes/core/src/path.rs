@@ -26,6 +26,8 @@ pub enum PathError {
     },
     #[error("sample spacing must be > 0 m, got {0}")]
     BadSpacing(f64),
+    #[error("point {0} is not finite")]
+    NonFinite(usize),
 }
 
 /// Closest point of a path to a query point.
@@ -145,6 +147,29 @@ impl ClosedPath {
             }
         }
         Self::from_polygon(&dense, spacing_m)
+    }
+
+    /// The path through `points`, already uniformly `spacing_m` apart in arc length
+    /// (the last joins the first): what [`ClosedPath::points`] and
+    /// [`ClosedPath::spacing_m`] give back, so a path sent as a `ReferencePath`
+    /// message is rebuilt exactly.
+    pub fn from_uniform_samples(
+        points: Vec<Point2<f64>>,
+        spacing_m: f64,
+    ) -> Result<Self, PathError> {
+        if !(spacing_m.is_finite() && spacing_m > 0.0) {
+            return Err(PathError::BadSpacing(spacing_m));
+        }
+        if points.len() < 3 {
+            return Err(PathError::TooFewPoints(points.len()));
+        }
+        if let Some(i) = points
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            return Err(PathError::NonFinite(i));
+        }
+        Ok(Self::from_samples(points, spacing_m))
     }
 
     fn from_samples(points: Vec<Point2<f64>>, spacing_m: f64) -> Self {

@@ -44,14 +44,26 @@ pub enum Region {
 }
 
 impl Region {
-    /// Code in `hcas_msgs/msg/Conflict.region` (OUTER = 1, MIDDLE = 2, INNER = 3);
-    /// regions outside Ω_c have none. A collision is reported as INNER.
+    /// Code in `hcas_msgs/msg/Conflict.region` (OUTER = 1, MIDDLE = 2, INNER = 3,
+    /// COLLISION = 4); regions outside Ω_c have none.
     pub fn conflict_code(self) -> Option<u8> {
         match self {
             Region::Outer => Some(1),
             Region::Middle => Some(2),
-            Region::Inner | Region::Collision => Some(3),
+            Region::Inner => Some(3),
+            Region::Collision => Some(4),
             Region::Perceptible | Region::Beyond => None,
+        }
+    }
+
+    /// The region of a `Conflict.region` code (the inverse of [`Region::conflict_code`]).
+    pub fn from_conflict_code(code: u8) -> Option<Self> {
+        match code {
+            1 => Some(Region::Outer),
+            2 => Some(Region::Middle),
+            3 => Some(Region::Inner),
+            4 => Some(Region::Collision),
+            _ => None,
         }
     }
 }

@@ -50,7 +50,26 @@ fn parse_override(text: &str) -> Result<(String, ParamValue)> {
     Ok((name.to_string(), value))
 }
 
+/// The files and overrides of [`Common`], unloaded (what `hcas launch` hands the nodes).
+pub struct InputFiles {
+    pub scenario: PathBuf,
+    pub params: PathBuf,
+    pub overrides: Vec<(String, ParamValue)>,
+}
+
 impl Common {
+    pub fn files(&self) -> Result<InputFiles> {
+        Ok(InputFiles {
+            scenario: resolve(&self.scenario, "params/scenarios/paper.yaml"),
+            params: resolve(&self.params, "params/paper.yaml"),
+            overrides: self
+                .overrides
+                .iter()
+                .map(|o| parse_override(o))
+                .collect::<Result<Vec<_>>>()?,
+        })
+    }
+
     pub fn load(&self) -> Result<Inputs> {
         let params_path = resolve(&self.params, "params/paper.yaml");
         let scenario_path = resolve(&self.scenario, "params/scenarios/paper.yaml");

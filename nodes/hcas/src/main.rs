@@ -1,6 +1,7 @@
-//! `hcas`: run the hierarchical collision avoidance system in-process, run seeded
-//! experiments and plot scenarios and runs.
+//! `hcas`: launch the hierarchical collision avoidance system as ROS 2 nodes over
+//! DDS, run it in-process, run seeded experiments and plot scenarios and runs.
 
+mod bag_cmds;
 mod inputs;
 mod plot;
 
@@ -9,7 +10,11 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
+use hcas_core::params::ParamValue;
 use hcas_core::scenario::SensingMode;
+use hcas_nodes::launch::{self, LaunchConfig, NodeProgram};
+use hcas_nodes::NodeKind;
+use hcas_runner::run::run_observed;
 use hcas_runner::{run, run_experiment, table, Policy, RunConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -26,6 +31,20 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Start every node of a scenario as a ROS 2 process over DDS (lockstep unless
+    /// `--realtime`), show progress, and print the run's metrics at the end.
+    Launch(LaunchArgs),
+    /// Run one node (what `hcas launch` starts): `hcas node <name> [--ros-args …]`,
+    /// the same as the node's own binary.
+    #[command(hide = true)]
+    Node {
+        /// sensing_sim, path_planner, conflict_detector, dmpc_controller,
+        /// reactive_guard or arbiter.
+        name: String,
+        /// The node's command line (`--ros-args …`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Run one scenario in-process and print its metrics.
     Simulate {
         #[command(flatten)]
@@ -38,7 +57,24 @@ enum Command {
         /// Write an SVG of the run (paths, tracks coloured by layer, obstacles, failures).
         #[arg(long, value_name = "FILE.svg")]
         plot: Option<PathBuf>,
+        #[command(flatten)]
+        bag: BagArgs,
     },
+    /// Print the metrics table of a recorded run from its bag alone (and its plot).
+    Report {
+        /// The bag (`bags/<scenario>-<seed>-<UTC>.mcap`).
+        bag: PathBuf,
+        /// Also write an SVG of the run.
+        #[arg(long, value_name = "FILE.svg")]
+        plot: Option<PathBuf>,
+        /// Read an unfinished bag (a recording that was killed): every complete chunk.
+        #[arg(long)]
+        recover: bool,
+    },
+    /// Republish a bag on DDS with its recorded timing, like `ros2 bag play`; or, with
+    /// `--node`, feed one node's recorded inputs into its layer and report every step
+    /// where its outputs differ from the recorded ones (exit code 1 if any do).
+    Replay(ReplayArgs),
     /// Run seeded tests (seed, seed+1, …) in parallel and print a table shaped like
     /// the paper's Tables 3 and 4.
     Experiment {
@@ -88,9 +124,94 @@ enum Command {
 }
 
 #[derive(Args)]
+struct LaunchArgs {
+    #[command(flatten)]
+    common: inputs::Common,
+    /// Arbitration policy for every UAV (sets the `policy` parameter).
+    #[arg(long, value_parser = parse_policy)]
+    policy: Option<Policy>,
+    /// Sensing model [default: the scenario's].
+    #[arg(long, value_parser = parse_sensing)]
+    sensing: Option<SensingMode>,
+    /// Control cycles [default: the scenario's].
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Seed [default: the scenario's].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Step on the wall clock (period T) instead of lockstep.
+    #[arg(long)]
+    realtime: bool,
+    /// Discover peers on every network interface (a fleet over several hosts);
+    /// by default DDS stays on loopback.
+    #[arg(long)]
+    network: bool,
+    /// A node not to start, e.g. `/uav1/dmpc_controller` (another process provides it).
+    #[arg(long, value_name = "NODE")]
+    skip: Vec<String>,
+    /// The nodes' log level.
+    #[arg(long, default_value = "warn")]
+    log_level: String,
+    /// Also write the run summary (metrics and ground-truth frames, JSON) here.
+    #[arg(long, value_name = "FILE.json")]
+    summary: Option<PathBuf>,
+    /// Folder for the generated parameter file and the summary [default: a
+    /// temporary folder].
+    #[arg(long, value_name = "DIR")]
+    work_dir: Option<PathBuf>,
+    #[command(flatten)]
+    bag: BagArgs,
+    /// ROS arguments for every node, after `--ros-args` (e.g. `--ros-args -r
+    /// arbiter:cmd/reactive:=cmd/reactive_alt`).
+    #[arg(last = true, allow_hyphen_values = true)]
+    ros_args: Vec<String>,
+}
+
+#[derive(Args)]
+struct BagArgs {
+    /// Folder of the run's bag, `<scenario>-<seed>-<UTC>.mcap`.
+    #[arg(long, value_name = "DIR", default_value = "bags")]
+    bag_dir: PathBuf,
+    /// Do not record the run.
+    #[arg(long)]
+    no_bag: bool,
+}
+
+#[derive(Args)]
+struct ReplayArgs {
+    /// The bag.
+    bag: PathBuf,
+    /// Playback speed (2 = twice as fast).
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// Only these topics (`/clock` is replayed too).
+    #[arg(long, num_args = 1.., value_name = "TOPIC")]
+    topics: Vec<String>,
+    /// Rename a topic, `FROM:=TO` (fully qualified names).
+    #[arg(long, value_name = "FROM:=TO")]
+    remap: Vec<String>,
+    /// Seconds to wait after creating the publishers, before the first message.
+    #[arg(long, default_value_t = 0.5)]
+    delay: f64,
+    /// Discover peers on every network interface instead of loopback only.
+    #[arg(long)]
+    network: bool,
+    /// Check this node's layer instead (path_planner, conflict_detector,
+    /// dmpc_controller, reactive_guard, arbiter): no DDS.
+    #[arg(long, value_name = "NODE")]
+    node: Option<bag_cmds::ReplayNode>,
+    /// The UAV whose node `--node` checks.
+    #[arg(long)]
+    uav: Option<u32>,
+    /// Parameters of the checked layer (`--params`, `-p`; `--scenario` for path_planner).
+    #[command(flatten)]
+    common: inputs::Common,
+}
+
+#[derive(Args)]
 struct RunArgs {
     /// Arbitration policy (hierarchical, dmpc_only, track_only) [default: the
-    /// arbiter's `arbiter.policy` parameter].
+    /// `policy` parameter].
     #[arg(long, value_parser = parse_policy)]
     policy: Option<Policy>,
     /// Sensing model [default: the scenario's].
@@ -135,19 +256,36 @@ fn progress_bar(total: u64, label: &str) -> ProgressBar {
     bar
 }
 
-fn main() -> Result<()> {
+fn main() -> Result<std::process::ExitCode> {
+    let cli = Cli::parse();
+    if let Command::Node { name, args } = cli.command {
+        // The node host installs its own logging (terminal and /rosout).
+        let kind = NodeKind::from_name(&name).with_context(|| {
+            format!(
+                "unknown node {name:?}: expected one of {}",
+                NodeKind::ALL.map(NodeKind::name).join(", ")
+            )
+        })?;
+        return Ok(hcas_nodes::node_main(kind, args));
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+            // The recorder and replay nodes run in this process: keep RustDDS's
+            // discovery chatter out of the terminal.
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "info,rustdds=warn,ros2_client=warn".into()),
         )
         .with_writer(std::io::stderr)
         .init();
-    match Cli::parse().command {
+    match cli.command {
+        Command::Node { .. } => unreachable!("handled above"),
+        Command::Launch(args) => launch(args)?,
         Command::Simulate {
             common,
             run: args,
             seed,
             plot,
+            bag,
         } => {
             let inputs = common.load()?;
             let config = RunConfig {
@@ -157,9 +295,35 @@ fn main() -> Result<()> {
                 seed: seed.unwrap_or(inputs.scenario.spec.seed),
                 keep_frames: plot.is_some(),
             };
+            let mut recorder = if bag.no_bag {
+                None
+            } else {
+                let spec = &inputs.scenario.spec;
+                let info = hcas_bag::RunInfo {
+                    scenario: spec.name.clone(),
+                    seed: config.seed,
+                    policy: policy_name(config.policy, &inputs),
+                    sensing: config.sensing.name().to_string(),
+                    radius_safe_m: inputs.params.sim.regions.radius_safe_m,
+                    period_s: inputs.params.sim.vehicle.period_s,
+                    steps: config.steps,
+                    uav_ids: spec.uav_ids(),
+                };
+                Some(bag_cmds::SimBagRecorder::create(
+                    &bag.bag_dir,
+                    &info,
+                    &inputs.params,
+                )?)
+            };
             let bar = progress_bar(config.steps, "simulate");
-            let out = run(&inputs.scenario, &inputs.params, &config, |_| bar.inc(1))?;
+            let out = match recorder.as_mut() {
+                Some(r) => {
+                    run_observed(&inputs.scenario, &inputs.params, &config, |_| bar.inc(1), r)?
+                }
+                None => run(&inputs.scenario, &inputs.params, &config, |_| bar.inc(1))?,
+            };
             bar.finish_and_clear();
+            let written = recorder.map(bag_cmds::SimBagRecorder::finish).transpose()?;
             println!(
                 "scenario {} ({}), policy {}, sensing {}, seed {}, {} steps\n",
                 inputs.scenario.spec.name,
@@ -175,7 +339,18 @@ fn main() -> Result<()> {
                     .with_context(|| format!("writing plot {}", path.display()))?;
                 println!("\nplot written to {}", path.display());
             }
+            if let Some(b) = written {
+                println!(
+                    "\nbag written to {} ({} messages)",
+                    b.path.display(),
+                    b.messages
+                );
+            }
         }
+        Command::Report { bag, plot, recover } => {
+            bag_cmds::report_cmd(&bag, plot.as_deref(), recover)?;
+        }
+        Command::Replay(a) => return replay(a),
         Command::Experiment {
             common,
             run: args,
@@ -272,5 +447,188 @@ fn main() -> Result<()> {
             println!("plot written to {}", out.display());
         }
     }
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+fn launch(a: LaunchArgs) -> Result<()> {
+    let files = a.common.files()?;
+    let mut overrides = files.overrides;
+    if let Some(p) = a.policy {
+        overrides.push(("policy".into(), ParamValue::String(p.name().into())));
+    }
+    if a.realtime {
+        overrides.push((
+            "stepping.mode".into(),
+            ParamValue::String("realtime".into()),
+        ));
+    }
+    let work_dir = match &a.work_dir {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("hcas-launch-{}", std::process::id())),
+    };
+    let mut ros_args = a.ros_args;
+    if ros_args.first().map(String::as_str) == Some("--ros-args") {
+        ros_args.remove(0);
+    }
+    let cfg = LaunchConfig {
+        program: NodeProgram::Dispatcher {
+            program: std::env::current_exe().context("locate the hcas executable")?,
+            args: vec!["node".into()],
+        },
+        scenario_file: files.scenario.clone(),
+        params_files: vec![files.params],
+        overrides,
+        seed: a.seed,
+        steps: a.steps,
+        sensing: a.sensing,
+        ros_args,
+        skip: a.skip,
+        network: a.network,
+        domain_id: None,
+        log_level: a.log_level,
+        work_dir: work_dir.clone(),
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("start tokio")?;
+    let (summary, bag) = rt.block_on(async {
+        let launched = if a.bag.no_bag {
+            launch::start(&cfg)?
+        } else {
+            launch::start_recorded(&cfg, &a.bag.bag_dir)?
+        };
+        if let Some(p) = launched.bag_path() {
+            println!("recording to {}", p.display());
+        }
+        println!(
+            "launched {} nodes of {} ({} steps, {}); DDS on {}",
+            launched.nodes.len() + 1,
+            files.scenario.display(),
+            launched.steps,
+            if a.realtime { "realtime" } else { "lockstep" },
+            if a.network {
+                "every interface"
+            } else {
+                "loopback"
+            }
+        );
+        let bar = progress_bar(launched.steps, "launch");
+        let out = launched.wait_recorded(|k| bar.set_position(k)).await;
+        bar.finish_and_clear();
+        out
+    })?;
+    if a.work_dir.is_none() {
+        let _ = std::fs::remove_dir_all(&work_dir);
+    }
+    println!(
+        "scenario {}, sensing {}, seed {}, {} steps, {} in {:.1} s ({:.0} steps/s)\n",
+        summary.scenario,
+        summary.sensing,
+        summary.seed,
+        summary.steps,
+        summary.stepping,
+        summary.wall_s,
+        summary.steps as f64 / summary.wall_s.max(1e-9)
+    );
+    print!("{}", table::run_table(&summary.metrics));
+    if let Some(path) = a.summary {
+        summary.write(&path)?;
+        println!("\nsummary written to {}", path.display());
+    }
+    if let Some(b) = bag {
+        println!(
+            "\nbag written to {} ({} messages, {} chunks)",
+            b.path.display(),
+            b.messages,
+            b.chunks
+        );
+    }
     Ok(())
+}
+
+fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
+    if let Some(node) = a.node {
+        let uav = a
+            .uav
+            .context("--node needs --uav I (the UAV whose node to check)")?;
+        let files = a.common.files()?;
+        let r = bag_cmds::replay_node(&a.bag, node, uav, &files)?;
+        for (k, d) in &r.differences {
+            println!("step {k}: {d}");
+        }
+        return Ok(match r.differences.first() {
+            None => {
+                println!(
+                    "{}: {} steps replayed, no difference from the recorded outputs",
+                    a.bag.display(),
+                    r.steps
+                );
+                std::process::ExitCode::SUCCESS
+            }
+            Some((k, d)) => {
+                println!(
+                    "{}: {} of {} steps differ; first at step {k}: {d}",
+                    a.bag.display(),
+                    r.differences.len(),
+                    r.steps
+                );
+                std::process::ExitCode::from(1)
+            }
+        });
+    }
+    if a.uav.is_some() {
+        anyhow::bail!("--uav is for --node");
+    }
+    let remaps = a
+        .remap
+        .iter()
+        .map(|r| {
+            r.split_once(":=")
+                .filter(|(f, t)| !f.is_empty() && !t.is_empty())
+                .map(|(f, t)| (f.to_string(), t.to_string()))
+                .with_context(|| format!("--remap {r}: expected FROM:=TO"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if !(a.delay >= 0.0 && a.delay.is_finite()) {
+        anyhow::bail!("--delay {}: expected seconds ≥ 0", a.delay);
+    }
+    let bag = bag_cmds::open_bag(&a.bag, false)?;
+    let cfg = hcas_nodes::replay::ReplayConfig {
+        rate: a.rate,
+        topics: a.topics,
+        remaps,
+        clock: true,
+        delay: Duration::from_secs_f64(a.delay),
+        wait_for_subscribers: None,
+        domain_id: None,
+        network: if a.network {
+            hcas_ros::Network::All
+        } else {
+            hcas_ros::Network::Loopback
+        },
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("start tokio")?;
+    let stats = rt.block_on(async {
+        let shutdown = hcas_ros::Shutdown::install()?;
+        hcas_nodes::replay::replay(&bag, &cfg, &shutdown).await
+    })?;
+    let total: u64 = stats.messages.values().sum();
+    println!(
+        "replayed {total} messages on {} topics ({:.1} s recorded, rate {}){}",
+        stats.messages.len(),
+        stats.span_s,
+        cfg.rate,
+        if stats.interrupted {
+            ", interrupted"
+        } else {
+            ""
+        }
+    );
+    Ok(std::process::ExitCode::SUCCESS)
 }

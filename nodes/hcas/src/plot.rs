@@ -6,7 +6,8 @@ use std::path::Path;
 
 use anyhow::{anyhow, Result};
 use hcas_core::metrics::{RunMetrics, TruthFrame};
-use hcas_core::scenario::Scenario;
+use hcas_core::path::ClosedPath;
+use hcas_core::scenario::{Arena, Scenario};
 use hcas_core::{Layer, ObjectKind};
 use plotters::prelude::*;
 
@@ -36,19 +37,96 @@ pub fn write(
     frames: &[TruthFrame],
     metrics: &RunMetrics,
 ) -> Result<()> {
-    let a = scenario.spec.arena_m;
+    let paths: Vec<(u32, &ClosedPath)> = scenario
+        .spec
+        .uavs
+        .iter()
+        .map(|u| u.id)
+        .zip(&scenario.paths)
+        .collect();
+    write_run(
+        path,
+        &scenario.spec.name,
+        Some(scenario.spec.arena_m),
+        &paths,
+        frames,
+        metrics,
+    )
+}
+
+/// The area a run covers: every reference path and every frame's UAVs and
+/// obstacles, with a 5 % margin (the arena of a run known only from its bag).
+fn bounds(paths: &[(u32, &ClosedPath)], frames: &[TruthFrame]) -> Arena {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut add = |x: f64, y: f64| {
+        if x.is_finite() && y.is_finite() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    };
+    for (_, p) in paths {
+        for q in p.points() {
+            add(q.x, q.y);
+        }
+    }
+    for f in frames {
+        for u in &f.uavs {
+            add(u.state.x, u.state.y);
+        }
+        for o in &f.obstacles {
+            add(o.position.x - o.radius_m, o.position.y - o.radius_m);
+            add(o.position.x + o.radius_m, o.position.y + o.radius_m);
+        }
+    }
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Arena {
+            x_min: -1.0,
+            x_max: 1.0,
+            y_min: -1.0,
+            y_max: 1.0,
+        };
+    }
+    // Square, so that circles stay round.
+    let half = ((x1 - x0).max(y1 - y0) / 2.0).max(1.0) * 1.05;
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    Arena {
+        x_min: cx - half,
+        x_max: cx + half,
+        y_min: cy - half,
+        y_max: cy + half,
+    }
+}
+
+/// Writes the SVG of a run given its reference paths `(UAV id, path)` (the arena:
+/// the scenario's, or when `None` the area the paths and frames cover).
+pub fn write_run(
+    path: &Path,
+    name: &str,
+    arena: Option<Arena>,
+    paths: &[(u32, &ClosedPath)],
+    frames: &[TruthFrame],
+    metrics: &RunMetrics,
+) -> Result<()> {
+    let a = arena.unwrap_or_else(|| bounds(paths, frames));
     let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
     let err = |e: DrawingAreaErrorKind<_>| anyhow!("{e:?}");
     root.fill(&WHITE).map_err(err)?;
     let title = if frames.len() > 1 {
         format!(
             "{}: {} steps, {} failures",
-            scenario.spec.name,
+            name,
             frames.len() - 1,
             metrics.failures
         )
     } else {
-        format!("{}: layout", scenario.spec.name)
+        format!("{}: layout", name)
     };
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -65,7 +143,7 @@ pub fn write(
         .draw()
         .map_err(err)?;
 
-    for (i, (path, uav)) in scenario.paths.iter().zip(&scenario.spec.uavs).enumerate() {
+    for (i, (uav_id, path)) in paths.iter().enumerate() {
         let colour = PATH_COLOURS[i % PATH_COLOURS.len()];
         let mut pts: Vec<(f64, f64)> = path.points().iter().map(|p| (p.x, p.y)).collect();
         pts.push(pts[0]);
@@ -74,7 +152,7 @@ pub fn write(
             .map_err(err)?
             .label(format!(
                 "UAV {} reference ({:.0} m)",
-                uav.id,
+                uav_id,
                 path.length_m()
             ))
             .legend(move |(x, y)| {

@@ -139,6 +139,11 @@ pub struct PlannerParams {
     /// After a failed attempt, the next one waits this long unless the blocking
     /// obstacles change [s] (> 0).
     pub retry_interval_s: f64,
+    /// A detour is abandoned (back to the original path, replanned from where the
+    /// UAV is if still blocked) once the UAV is farther than this from its spline
+    /// part [m] (> 0): another layer has taken it away, and its closed reference
+    /// would lead it back to where the detour began.
+    pub abandon_distance_m: f64,
 }
 
 impl PlannerParams {
@@ -161,6 +166,7 @@ impl PlannerParams {
             stretch_attempts: count("path_planner.stretch_attempts")?,
             sample_step_m: p.positive("path_planner.sample_step_m", "m")?,
             retry_interval_s: p.positive("path_planner.retry_interval_s", "s")?,
+            abandon_distance_m: p.positive("path_planner.abandon_distance_m", "m")?,
         };
         if params.clearance_margin_m <= params.path_margin_m {
             return Err(p.invalid_relation(
@@ -350,6 +356,13 @@ impl PathPlanner {
             self.detour = None;
             changed = true;
             outcome = Outcome::Rejoined;
+        } else if self
+            .detour
+            .as_ref()
+            .is_some_and(|d| d.spline_distance_m(&p) > self.params.abandon_distance_m)
+        {
+            self.detour = None;
+            changed = true;
         }
         let blocking = self.blocking(self.reference(), &p);
         if blocking.is_empty() {
@@ -700,6 +713,17 @@ impl Detour {
 
     /// Whether the closest point of `p` on the detour's path lies past the rejoin
     /// point (in the first half of the original part that follows it).
+    /// Distance from `p` to the spline part of the detour's path (its samples up to
+    /// the rejoin point) [m].
+    fn spline_distance_m(&self, p: &Point2<f64>) -> f64 {
+        let n = ((self.spline_end_s_m / self.path.spacing_m()).ceil() as usize + 1)
+            .min(self.path.points().len());
+        self.path.points()[..n]
+            .iter()
+            .map(|q| (q - p).norm())
+            .fold(f64::INFINITY, f64::min)
+    }
+
     fn passed(&self, p: &Point2<f64>) -> bool {
         let s = self.path.project(p).s_m;
         let tail = self.path.length_m() - self.spline_end_s_m;
@@ -875,6 +899,32 @@ mod tests {
             }
         }
         panic!("never passed the rejoin point at s = {}", d.spline_end_s_m);
+    }
+
+    #[test]
+    fn a_detour_the_uav_was_taken_away_from_is_abandoned() {
+        let mut pl = planner();
+        let original: *const ClosedPath = pl.original();
+        let sensed = [building(7, 0.0, 0.0, 15.0)];
+        let up = pl.update(&UavState::new(-115.0, 0.0, 0.0), &sensed);
+        assert_eq!(up.outcome, Outcome::Replanned);
+        let d = pl.detour().unwrap().clone();
+        // Within abandon_distance_m of the spline: kept.
+        let near = d.path.point_at(20.0) + Vector2::new(0.0, pl.params.abandon_distance_m - 5.0);
+        let up = pl.update(&UavState::new(near.x, near.y, 0.0), &sensed);
+        assert!(up.replanned && up.revision == 1, "{:?}", up.outcome);
+        // Taken far to the left of it (another layer flew it away), past the
+        // obstacle: back on the original path, which is no longer blocked ahead.
+        let up = pl.update(&UavState::new(150.0, 120.0, 0.0), &sensed);
+        assert!(!up.replanned && up.revision == 2, "{:?}", up.outcome);
+        assert!(std::ptr::eq(up.path, original));
+        // Taken away before the obstacle: abandoned and replanned from where it is.
+        let mut pl = planner();
+        pl.update(&UavState::new(-115.0, 0.0, 0.0), &sensed);
+        let up = pl.update(&UavState::new(-100.0, 60.0, 0.0), &sensed);
+        assert_eq!(up.outcome, Outcome::Replanned);
+        let d2 = pl.detour().unwrap();
+        assert!((d2.path.points()[0] - Point2::new(-100.0, 60.0)).norm() < 1e-9);
     }
 
     #[test]

@@ -53,6 +53,9 @@ pub struct ReactiveParams {
     pub lookahead_s: f64,
     /// Score advantage another candidate needs to replace the law's choice [m] (≥ 0).
     pub switch_margin_m: f64,
+    /// Whether the candidates are scored with a single threat too (rule 3 for every
+    /// engagement, not only for several threats).
+    pub score_single_threat: bool,
 }
 
 impl ReactiveParams {
@@ -62,6 +65,7 @@ impl ReactiveParams {
             head_on_tolerance_rad: p.non_negative("reactive_guard.head_on_tolerance_rad", "rad")?,
             lookahead_s: p.positive("reactive_guard.lookahead_s", "s")?,
             switch_margin_m: p.non_negative("reactive_guard.switch_margin_m", "m")?,
+            score_single_threat: p.bool("reactive_guard.score_single_threat")?,
         })
     }
 }
@@ -196,7 +200,7 @@ pub fn command(
         vehicle,
     );
     let mut chosen = preferred;
-    if inner.len() > 1 {
+    if inner.len() > 1 || params.score_single_threat {
         let score = |u: f64| {
             let path: Vec<Point2<f64>> = std::iter::once(own.position())
                 .chain(hold(u).iter().map(|s| s.position()))
@@ -240,6 +244,7 @@ mod tests {
         head_on_tolerance_rad: 0.02,
         lookahead_s: 3.0,
         switch_margin_m: 1.0,
+        score_single_threat: false,
     };
 
     fn u(own: UavState, p: Point2<f64>, v: Vector2<f64>, params: &ReactiveParams) -> f64 {

@@ -102,8 +102,21 @@ where
 ///   that as an inconsistent topic. RustDDS matches readers and writers by topic
 ///   name alone, so it is harmless; any other inconsistent topic is still reported;
 /// - `leave_multicast_group: … No such device` when a participant closes on a
-///   loopback without multicast: the group was never joined.
+///   loopback without multicast: the group was never joined;
+/// - once the node shuts down ([`shutting_down`]), `Cannot remove Writer/Reader …
+///   TrySendError::Full`: RustDDS queues entity removals in a channel of 4 with a
+///   20 ms timeout, which a busy machine overflows when a participant and all its
+///   entities (and the peers it saw) go at once; the participant removes them as it
+///   closes anyway.
 struct KnownNoise;
+
+static SHUTTING_DOWN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Marks the process as shutting down (see [`KnownNoise`]); [`crate::RosNode::shutdown`]
+/// calls it.
+pub fn shutting_down() {
+    SHUTTING_DOWN.store(true, std::sync::atomic::Ordering::Relaxed);
+}
 
 impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for KnownNoise {
     fn event_enabled(
@@ -116,8 +129,15 @@ impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for KnownNoise {
         }
         let mut message = MessageText(String::new());
         event.record(&mut message);
-        !is_known_noise(&message.0)
+        let closing = SHUTTING_DOWN.load(std::sync::atomic::Ordering::Relaxed);
+        !(is_known_noise(&message.0) || closing && is_shutdown_noise(&message.0))
     }
+}
+
+/// A removal RustDDS could not queue while the participant closes.
+fn is_shutdown_noise(message: &str) -> bool {
+    (message.starts_with("Cannot remove Writer") || message.starts_with("Cannot remove Reader"))
+        && message.contains("TrySendError::Full")
 }
 
 /// Whether `message` is one of the harmless RustDDS errors [`KnownNoise`] drops.
@@ -331,6 +351,12 @@ mod tests {
         ));
         assert!(!is_known_noise(
             r#"leave_multicast_group: Os { code: 1, kind: PermissionDenied, message: "x" }"#
+        ));
+        assert!(is_shutdown_noise(
+            "Cannot remove Reader GUID {0112 EntityId::P2P_BUILTIN_PARTICIPANT_MESSAGE_READER} : TrySendError::Full(..)"
+        ));
+        assert!(!is_shutdown_noise(
+            "Cannot remove Writer GUID {0112} : TrySendError::Disconnected(..)"
         ));
         for l in [
             LogLevel::Debug,

@@ -592,6 +592,7 @@ impl<P: Send + Sync + 'static> RosNode<P> {
     /// Context. Drop the node's publishers and subscriptions first when you can; the
     /// participant stays open until the last of them is gone either way.
     pub async fn shutdown(mut self) {
+        logging::shutting_down();
         let timeout = Duration::from_secs(2);
         if let Some(mut clock) = self.clock_task.take() {
             clock.stop(timeout).await;

@@ -47,6 +47,46 @@ pub struct FleetParams {
     pub uavs: Vec<UavParams>,
 }
 
+/// How the DDS nodes step (`stepping.*`). Every node reads it; the in-process runner
+/// is lockstep by construction and checks it only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteppingParams {
+    pub mode: SteppingMode,
+    /// Lockstep: an input of step k missing this long is an error [s].
+    pub timeout_s: f64,
+    /// Realtime: the arbiter's deadline after `state` of step k [s].
+    pub deadline_s: f64,
+    /// `stepping.wait_for_recorder`: `sensing_sim` starts step 0 only once its
+    /// `/world/truth` publisher has a subscriber, the recorder (`hcas launch` sets it
+    /// when it records: its recorder subscribes `/world/truth` last, once it hears every
+    /// other topic, so no step is missed). Other nodes ignore it.
+    pub wait_for_recorder: bool,
+}
+
+/// `stepping.mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SteppingMode {
+    /// Each node waits for its inputs stamped k: deterministic, as fast as the machine.
+    Lockstep,
+    /// The simulator advances every T of wall time; nodes use the newest data.
+    Realtime,
+}
+
+impl SteppingParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        let mode = match p.choice("stepping.mode", &["lockstep", "realtime"])? {
+            "lockstep" => SteppingMode::Lockstep,
+            _ => SteppingMode::Realtime,
+        };
+        Ok(Self {
+            mode,
+            timeout_s: p.positive("stepping.timeout_s", "s")?,
+            deadline_s: p.positive("stepping.deadline_s", "s")?,
+            wait_for_recorder: p.bool("stepping.wait_for_recorder")?,
+        })
+    }
+}
+
 /// Fully qualified name of a UAV's node.
 pub fn uav_node(uav_id: u32, node: &str) -> String {
     format!("/uav{uav_id}/{node}")
@@ -55,9 +95,10 @@ pub fn uav_node(uav_id: u32, node: &str) -> String {
 /// Fully qualified name of the world simulator.
 pub const SIM_NODE: &str = "/sensing_sim";
 
-/// The arbiter's policy parameter.
+/// The `policy` parameter (the arbiter's, also read by path_planner and
+/// dmpc_controller: which layers the policy has).
 pub fn policy_from_params(p: &ParamSet) -> Result<Policy, ParamError> {
-    let name = p.choice("arbiter.policy", &Policy::NAMES)?;
+    let name = p.choice("policy", &Policy::NAMES)?;
     Ok(name.parse().expect("NAMES parse"))
 }
 
@@ -81,6 +122,7 @@ impl FleetParams {
         let mut done = |(fqn, p): (String, ParamSet)| read.push((fqn, p.read_keys()));
 
         let sim_set = node(SIM_NODE.to_string());
+        SteppingParams::from_params(&sim_set.1)?;
         let sim = SimParams {
             vehicle: VehicleParams::from_params(&sim_set.1)?,
             regions: RegionParams::from_params(&sim_set.1)?,
@@ -95,9 +137,21 @@ impl FleetParams {
             let dmpc = node(uav_node(id, "dmpc_controller"));
             let reactive = node(uav_node(id, "reactive_guard"));
             let arbiter = node(uav_node(id, "arbiter"));
-            for (_, p) in [&planner, &detector, &dmpc, &reactive] {
+            for (_, p) in [&planner, &detector, &dmpc, &reactive, &arbiter] {
                 VehicleParams::from_params(p)?;
                 RegionParams::from_params(p)?;
+                SteppingParams::from_params(p)?;
+            }
+            // One policy per UAV: the in-process stack has one (the DDS nodes each
+            // read theirs, so a file giving them different ones is refused here).
+            let policy = policy_from_params(&arbiter.1)?;
+            for (_, p) in [&planner, &dmpc] {
+                if policy_from_params(p)? != policy {
+                    return Err(p.invalid_relation(
+                        "policy",
+                        &format!("the same as {}'s ({})", arbiter.0, policy.name()),
+                    ));
+                }
             }
             uavs.push(UavParams {
                 vehicle: VehicleParams::from_params(&arbiter.1)?,
@@ -107,7 +161,7 @@ impl FleetParams {
                 detector: DetectorParams::from_params(&detector.1)?,
                 dmpc: DmpcParams::from_params(&dmpc.1)?,
                 reactive: ReactiveParams::from_params(&reactive.1)?,
-                policy: policy_from_params(&arbiter.1)?,
+                policy,
             });
             // The DMPC warm-starts from the PLOS roll-out: it reads the tracking gains too.
             PlosParams::from_params(&dmpc.1)?;
@@ -167,7 +221,7 @@ mod tests {
     #[test]
     fn per_uav_sections_and_overrides_apply() {
         let extra = ParamFile::parse(
-            "/uav2/path_planner:\n  ros__parameters:\n    plos: {lookahead_m: 50.0}\n/uav1/arbiter:\n  ros__parameters:\n    arbiter: {policy: dmpc_only}\n",
+            "/uav2/path_planner:\n  ros__parameters:\n    plos: {lookahead_m: 50.0}\n/uav1/*:\n  ros__parameters:\n    policy: dmpc_only\n",
             "extra.yaml",
         )
         .unwrap();

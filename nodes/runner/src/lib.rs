@@ -3,9 +3,11 @@
 //! dmpc_controller(k), reactive_guard(k) → arbiter(k) → sim(k+1)), without DDS, for
 //! Monte-Carlo experiments and tests. [`stack::UavStack`] is one UAV's five nodes.
 
+pub mod convert;
 pub mod experiment;
 pub mod fleet_params;
 pub mod run;
+pub mod sim;
 pub mod stack;
 pub mod table;
 

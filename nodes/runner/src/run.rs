@@ -2,13 +2,57 @@
 
 use arbiter::Policy;
 use hcas_core::intent::Intent;
-use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame, UavSample};
+use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame};
+use hcas_core::path::ClosedPath;
 use hcas_core::scenario::{Scenario, SensingMode};
-use hcas_core::Layer;
-use sensing_sim::{PlacementError, SensingModel, World};
+use hcas_core::{Layer, ObjectSnapshot};
+use sensing_sim::PlacementError;
 
 use crate::fleet_params::FleetParams;
-use crate::stack::{StackInputs, UavStack};
+use crate::sim::{SimStage, UavObservation};
+use crate::stack::{StackInputs, StackOutputs, UavStack};
+
+/// One UAV at step k, as [`RunObserver::on_step`] sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct UavStep<'a> {
+    pub id: u32,
+    /// What the simulator sent it at k (`state`, `detections`).
+    pub observation: &'a UavObservation,
+    /// What its five nodes answered at k.
+    pub outputs: &'a StackOutputs,
+    /// Its reference path after the planner's step k (what `reference_path` of k carries).
+    pub reference: &'a ClosedPath,
+}
+
+/// Everything that happened at step k of an in-process run: what the DDS nodes
+/// would publish, before the fleet advances to k+1.
+#[derive(Debug, Clone, Copy)]
+pub struct StepRecord<'a> {
+    pub step: u64,
+    /// Every object exactly (`/world/truth` at k).
+    pub truth: &'a [ObjectSnapshot],
+    /// Fleet order.
+    pub uavs: &'a [UavStep<'a>],
+}
+
+/// A per-step hook of [`run_observed`] (e.g. the bag writer of `hcas simulate`). It
+/// sees the run, never changes it.
+pub trait RunObserver {
+    /// Step k: the simulator's outputs at k and each UAV's nodes' answers.
+    fn on_step(&mut self, record: &StepRecord);
+    /// After the last step: the state the fleet reached (step `steps`), which the
+    /// simulator publishes once more (the final frame).
+    fn on_end(&mut self, step: u64, truth: &[ObjectSnapshot], observations: &[UavObservation]);
+}
+
+/// The observer that does nothing ([`run`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl RunObserver for NoObserver {
+    fn on_step(&mut self, _: &StepRecord) {}
+    fn on_end(&mut self, _: u64, _: &[ObjectSnapshot], _: &[UavObservation]) {}
+}
 
 /// What to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,30 +105,23 @@ pub struct RunOutput {
     pub frames: Vec<TruthFrame>,
 }
 
-fn frame(world: &World, layers: &[Layer]) -> TruthFrame {
-    TruthFrame {
-        step: world.step(),
-        uavs: world
-            .uavs()
-            .iter()
-            .zip(layers)
-            .map(|(u, &layer)| UavSample {
-                id: u.id,
-                state: u.state,
-                heading_rate_rad_s: u.last_heading_rate_rad_s,
-                layer,
-            })
-            .collect(),
-        obstacles: world.obstacles(),
-    }
-}
-
 /// Runs `config.steps` cycles; `progress(k)` is called after each step k.
 pub fn run(
     scenario: &Scenario,
     params: &FleetParams,
     config: &RunConfig,
+    progress: impl FnMut(u64),
+) -> Result<RunOutput, RunError> {
+    run_observed(scenario, params, config, progress, &mut NoObserver)
+}
+
+/// [`run`], showing every step to `observer` (the results are the same).
+pub fn run_observed(
+    scenario: &Scenario,
+    params: &FleetParams,
+    config: &RunConfig,
     mut progress: impl FnMut(u64),
+    observer: &mut dyn RunObserver,
 ) -> Result<RunOutput, RunError> {
     if params.uavs.len() != scenario.paths.len() {
         return Err(RunError::FleetMismatch {
@@ -93,13 +130,7 @@ pub fn run(
             scenario: scenario.paths.len(),
         });
     }
-    let mut world = World::new(scenario, params.sim.vehicle, config.seed)?;
-    let model = SensingModel {
-        mode: config.sensing,
-        probabilities: params.sim.sensing,
-        regions: params.sim.regions,
-        seed: config.seed,
-    };
+    let mut sim = SimStage::new(scenario, &params.sim, config.sensing, config.seed)?;
     let mut stacks = scenario
         .spec
         .uavs
@@ -124,22 +155,22 @@ pub fn run(
     let mut frames = Vec::new();
     let mut intents: Vec<Intent> = Vec::new();
     let mut revisions = vec![0u32; stacks.len()];
-    let first = frame(&world, &layers);
+    let first = sim.frame(&layers);
     metrics.add(&first);
     if config.keep_frames {
         frames.push(first);
     }
     for k in 0..config.steps {
-        let obstacles = world.obstacles();
         let mut commands = Vec::with_capacity(stacks.len());
         let mut next_intents = Vec::with_capacity(stacks.len());
-        for (i, (stack, uav)) in stacks.iter_mut().zip(world.uavs()).enumerate() {
-            let detections = model.sense(k, uav.id, &uav.state, &obstacles);
+        let observations = sim.observe();
+        let mut outputs = Vec::with_capacity(stacks.len());
+        for (i, (stack, uav)) in stacks.iter_mut().zip(&observations).enumerate() {
             let out = stack.step(&StackInputs {
                 step: k,
                 state: &uav.state,
                 last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
-                detections: &detections,
+                detections: &uav.detections,
                 intents: &intents,
             });
             stats.fallbacks += u64::from(out.decision.fallbacks > 0);
@@ -154,17 +185,36 @@ pub fn run(
             }
             commands.push(out.decision.command.heading_rate_rad_s);
             layers[i] = out.decision.command.layer;
-            next_intents.push(out.intent);
+            next_intents.push(out.intent.clone());
+            outputs.push(out);
         }
+        let truth = sim.truth();
+        let uavs: Vec<UavStep> = observations
+            .iter()
+            .zip(&outputs)
+            .zip(&stacks)
+            .map(|((observation, outputs), stack)| UavStep {
+                id: stack.id,
+                observation,
+                outputs,
+                reference: stack.reference(),
+            })
+            .collect();
+        observer.on_step(&StepRecord {
+            step: k,
+            truth: &truth,
+            uavs: &uavs,
+        });
         intents = next_intents;
-        world.advance(&commands);
-        let f = frame(&world, &layers);
+        sim.advance(&commands);
+        let f = sim.frame(&layers);
         metrics.add(&f);
         if config.keep_frames {
             frames.push(f);
         }
         progress(k);
     }
+    observer.on_end(config.steps, &sim.truth(), &sim.observe());
     Ok(RunOutput {
         config: *config,
         metrics: metrics.finish(),

@@ -1,16 +1,330 @@
-//! One UAV's five per-UAV nodes as libraries, stepped in the lockstep order:
-//! path_planner → conflict_detector → dmpc_controller and reactive_guard → arbiter.
-//! Each stage is the same library call the node makes with the same inputs.
+//! The step logic of one UAV's five nodes, one stage per node, and [`UavStack`], the
+//! five stages stepped in the lockstep order: path_planner → conflict_detector →
+//! dmpc_controller and reactive_guard → arbiter.
+//!
+//! A stage is exactly what its node does at step k with the inputs it received for
+//! k: the DDS node binaries (crate `hcas_nodes`) call the same stage with the same
+//! inputs decoded from their topics, and the in-process runner calls them through
+//! [`UavStack`]. The inputs of every stage are listed with the topic they come from.
 
 use arbiter::{arbitrate, Candidates, Decision, Policy};
-use conflict_detector::{detect, ConflictStatus, DetectorInputs};
+use conflict_detector::{detect, ConflictStatus, DetectorInputs, DetectorParams};
 use dmpc_controller::{DmpcController, DmpcError, DmpcInputs};
 use hcas_core::intent::Intent;
+use hcas_core::kinematics::VehicleParams;
 use hcas_core::path::ClosedPath;
+use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, LayerCommand, ObjectSnapshot, UavState};
 use path_planner::replan::PathPlanner;
+use path_planner::PlosParams;
+use reactive_guard::ReactiveParams;
 
 use crate::fleet_params::UavParams;
+
+/// The intents of every UAV except `own_id`, in the order received (fleet order).
+pub fn neighbour_intents(intents: &[Intent], own_id: u32) -> Vec<Intent> {
+    intents
+        .iter()
+        .filter(|i| i.uav_id != own_id)
+        .cloned()
+        .collect()
+}
+
+/// What `path_planner` publishes at step k: `reference_path` (revision, detour or
+/// not; the path itself is [`PlannerStage::reference`]) and `cmd/track`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerOutput {
+    pub revision: u32,
+    pub replanned: bool,
+    /// PLOS tracking of the reference; layer `Path` on a detour, `Track` otherwise.
+    pub track: LayerCommand,
+}
+
+/// The `path_planner` node: the outer layer (replanning around static obstacles,
+/// only under the hierarchical policy: the baselines have no outer layer and track
+/// the original path) and PLOS tracking of the path in force.
+#[derive(Debug)]
+pub struct PlannerStage {
+    planner: PathPlanner,
+    plos: PlosParams,
+    vehicle: VehicleParams,
+    replanning: bool,
+}
+
+impl PlannerStage {
+    pub fn new(
+        original: ClosedPath,
+        plos: PlosParams,
+        planner: path_planner::replan::PlannerParams,
+        vehicle: VehicleParams,
+        regions: &RegionParams,
+        policy: Policy,
+    ) -> Self {
+        Self {
+            planner: PathPlanner::new(original, planner, vehicle, regions.radius_safe_m),
+            plos,
+            vehicle,
+            replanning: policy == Policy::Hierarchical,
+        }
+    }
+
+    /// Inputs: `state` (k) and `detections` (k).
+    pub fn step(&mut self, state: &UavState, detections: &[ObjectSnapshot]) -> PlannerOutput {
+        let (revision, replanned) = if self.replanning {
+            let update = self.planner.update(state, detections);
+            (update.revision, update.replanned)
+        } else {
+            (0, false)
+        };
+        let tracked = path_planner::plos::track(state, self.reference(), &self.plos, &self.vehicle);
+        PlannerOutput {
+            revision,
+            replanned,
+            track: LayerCommand {
+                layer: if replanned { Layer::Path } else { Layer::Track },
+                heading_rate_rad_s: tracked.heading_rate_rad_s,
+                valid: true,
+                predicted: tracked.predicted,
+                controls: tracked.controls,
+                solve_time_s: 0.0,
+            },
+        }
+    }
+
+    /// The path in force after the last step (the original one without replanning).
+    pub fn reference(&self) -> &ClosedPath {
+        if self.replanning {
+            self.planner.reference()
+        } else {
+            self.planner.original()
+        }
+    }
+}
+
+/// The `conflict_detector` node.
+#[derive(Debug, Clone)]
+pub struct DetectorStage {
+    id: u32,
+    params: DetectorParams,
+    regions: RegionParams,
+    vehicle: VehicleParams,
+}
+
+impl DetectorStage {
+    pub fn new(
+        id: u32,
+        params: DetectorParams,
+        regions: RegionParams,
+        vehicle: VehicleParams,
+    ) -> Self {
+        Self {
+            id,
+            params,
+            regions,
+            vehicle,
+        }
+    }
+
+    /// Inputs: `state`, `detections`, `cmd/track` and `reference_path` of step k, and
+    /// `/fleet/intent` of step k−1 (every UAV's, this one's included: its own intent
+    /// is the plan in force, whose `predicted[0]` is now).
+    pub fn step(
+        &self,
+        step: u64,
+        state: &UavState,
+        track: &LayerCommand,
+        reference: &ClosedPath,
+        intents: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> ConflictStatus {
+        let others = neighbour_intents(intents, self.id);
+        let own_plan = intents
+            .iter()
+            .find(|i| i.uav_id == self.id && i.step + 1 == step)
+            .map_or(&[][..], |i| i.predicted.get(1..).unwrap_or(&[]));
+        detect(
+            &DetectorInputs {
+                step,
+                own_id: self.id,
+                own: state,
+                own_predicted: &track.predicted,
+                own_plan,
+                reference,
+                intents: &others,
+                detections,
+            },
+            &self.params,
+            &self.regions,
+            &self.vehicle,
+        )
+    }
+}
+
+/// The `dmpc_controller` node: solves while any conflict is flagged (and the policy
+/// has a middle layer), otherwise answers `valid = false` and forgets its plan, so a
+/// later engagement warm-starts from tracking.
+#[derive(Debug)]
+pub struct DmpcStage {
+    id: u32,
+    dmpc: DmpcController,
+    enabled: bool,
+}
+
+impl DmpcStage {
+    pub fn new(
+        id: u32,
+        params: dmpc_controller::DmpcParams,
+        vehicle: VehicleParams,
+        regions: &RegionParams,
+        plos: PlosParams,
+        policy: Policy,
+    ) -> Result<Self, DmpcError> {
+        Ok(Self {
+            id,
+            dmpc: DmpcController::new(params, vehicle, regions, plos)?,
+            enabled: policy != Policy::TrackOnly,
+        })
+    }
+
+    /// Inputs: `state` (k; its heading rate is the input applied over k−1),
+    /// `conflicts`, `reference_path` and `detections` of step k, `/fleet/intent` of k−1.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        step: u64,
+        state: &UavState,
+        last_heading_rate_rad_s: f64,
+        status: &ConflictStatus,
+        reference: &ClosedPath,
+        intents: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> LayerCommand {
+        if !(status.any() && self.enabled) {
+            self.dmpc.reset();
+            return LayerCommand::idle(Layer::Dmpc);
+        }
+        let others = neighbour_intents(intents, self.id);
+        let out = self.dmpc.solve(&DmpcInputs {
+            step,
+            state: *state,
+            applied_input_rad_s: last_heading_rate_rad_s,
+            reference,
+            neighbours: &others,
+            obstacles: detections,
+        });
+        LayerCommand {
+            layer: Layer::Dmpc,
+            heading_rate_rad_s: out.heading_rate_rad_s,
+            valid: out.valid,
+            predicted: out.predicted,
+            controls: out.controls,
+            solve_time_s: out.solve_time_s,
+        }
+    }
+}
+
+/// The `reactive_guard` node.
+#[derive(Debug, Clone)]
+pub struct ReactiveStage {
+    id: u32,
+    params: ReactiveParams,
+    vehicle: VehicleParams,
+}
+
+impl ReactiveStage {
+    pub fn new(id: u32, params: ReactiveParams, vehicle: VehicleParams) -> Self {
+        Self {
+            id,
+            params,
+            vehicle,
+        }
+    }
+
+    /// Inputs: `state`, `conflicts` and `detections` of step k, `/fleet/intent` of k−1.
+    pub fn step(
+        &self,
+        step: u64,
+        state: &UavState,
+        status: &ConflictStatus,
+        intents: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> LayerCommand {
+        let others = neighbour_intents(intents, self.id);
+        let r = reactive_guard::command(
+            step,
+            state,
+            status,
+            &others,
+            detections,
+            &self.params,
+            &self.vehicle,
+        );
+        LayerCommand {
+            layer: Layer::Reactive,
+            heading_rate_rad_s: r.heading_rate_rad_s,
+            valid: r.valid,
+            controls: vec![r.heading_rate_rad_s; r.predicted.len()],
+            predicted: r.predicted,
+            solve_time_s: 0.0,
+        }
+    }
+}
+
+/// The layers' answers the arbiter chooses from at step k.
+#[derive(Debug, Clone, Copy)]
+pub struct ArbiterInputs<'a> {
+    pub status: &'a ConflictStatus,
+    /// `cmd/track`; its layer `Path` says the reference is a detour.
+    pub track: &'a LayerCommand,
+    pub dmpc: &'a LayerCommand,
+    pub reactive: &'a LayerCommand,
+}
+
+/// The `arbiter` node.
+#[derive(Debug, Clone)]
+pub struct ArbiterStage {
+    id: u32,
+    policy: Policy,
+    vehicle: VehicleParams,
+}
+
+impl ArbiterStage {
+    pub fn new(id: u32, policy: Policy, vehicle: VehicleParams) -> Self {
+        Self {
+            id,
+            policy,
+            vehicle,
+        }
+    }
+
+    pub fn policy(&self) -> Policy {
+        self.policy
+    }
+
+    /// Inputs: `state` (k) and the layers' answers of step k. Returns `cmd` with its
+    /// arbitration and the `/fleet/intent` stamped k.
+    pub fn step(&self, step: u64, state: &UavState, inputs: &ArbiterInputs) -> (Decision, Intent) {
+        let decision = arbitrate(
+            self.policy,
+            inputs.status,
+            &Candidates {
+                track: inputs.track,
+                replanned: inputs.track.layer == Layer::Path,
+                dmpc: inputs.dmpc,
+                reactive: inputs.reactive,
+            },
+        );
+        let intent = arbiter::intent(
+            self.id,
+            step,
+            state,
+            self.vehicle.speed_m_s,
+            self.vehicle.period_s,
+            &decision.command,
+        );
+        (decision, intent)
+    }
+}
 
 /// What a UAV's nodes receive at step k.
 #[derive(Debug, Clone, Copy)]
@@ -42,29 +356,28 @@ pub struct StackOutputs {
     pub intent: Intent,
 }
 
-/// One UAV's layers and their state.
+/// One UAV's five stages and their state.
 #[derive(Debug)]
 pub struct UavStack {
     pub id: u32,
-    params: UavParams,
-    planner: PathPlanner,
-    dmpc: DmpcController,
+    pub planner: PlannerStage,
+    pub detector: DetectorStage,
+    pub dmpc: DmpcStage,
+    pub reactive: ReactiveStage,
+    pub arbiter: ArbiterStage,
 }
 
 impl UavStack {
-    pub fn new(id: u32, original: ClosedPath, params: UavParams) -> Result<Self, DmpcError> {
-        let planner = PathPlanner::new(
-            original,
-            params.planner,
-            params.vehicle,
-            params.regions.radius_safe_m,
-        );
-        let dmpc = DmpcController::new(params.dmpc, params.vehicle, &params.regions, params.plos)?;
+    pub fn new(id: u32, original: ClosedPath, p: UavParams) -> Result<Self, DmpcError> {
         Ok(Self {
             id,
-            params,
-            planner,
-            dmpc,
+            planner: PlannerStage::new(
+                original, p.plos, p.planner, p.vehicle, &p.regions, p.policy,
+            ),
+            detector: DetectorStage::new(id, p.detector, p.regions, p.vehicle),
+            dmpc: DmpcStage::new(id, p.dmpc, p.vehicle, &p.regions, p.plos, p.policy)?,
+            reactive: ReactiveStage::new(id, p.reactive, p.vehicle),
+            arbiter: ArbiterStage::new(id, p.policy, p.vehicle),
         })
     }
 
@@ -74,118 +387,43 @@ impl UavStack {
     }
 
     pub fn step(&mut self, inputs: &StackInputs) -> StackOutputs {
-        let p = &self.params;
-        let v = &p.vehicle;
-        // path_planner: the reference (original or detour) and cmd/track.
-        // Only the hierarchical policy has an outer layer: the baselines track the
-        // original path.
-        let (reference, revision, replanned) = if p.policy == Policy::Hierarchical {
-            let update = self.planner.update(inputs.state, inputs.detections);
-            (update.path, update.revision, update.replanned)
-        } else {
-            (self.planner.original(), 0, false)
-        };
-        let tracked = path_planner::plos::track(inputs.state, reference, &p.plos, v);
-        let track = LayerCommand {
-            layer: if replanned { Layer::Path } else { Layer::Track },
-            heading_rate_rad_s: tracked.heading_rate_rad_s,
-            valid: true,
-            predicted: tracked.predicted,
-            controls: tracked.controls,
-            solve_time_s: 0.0,
-        };
-        // conflict_detector.
-        let others: Vec<Intent> = inputs
-            .intents
-            .iter()
-            .filter(|i| i.uav_id != self.id)
-            .cloned()
-            .collect();
-        // The plan in force: this UAV's own intent of k−1 (its predicted[0] is now).
-        let own_plan = inputs
-            .intents
-            .iter()
-            .find(|i| i.uav_id == self.id && i.step + 1 == inputs.step)
-            .map_or(&[][..], |i| i.predicted.get(1..).unwrap_or(&[]));
-        let status = detect(
-            &DetectorInputs {
-                step: inputs.step,
-                own_id: self.id,
-                own: inputs.state,
-                own_predicted: &track.predicted,
-                own_plan,
-                reference,
-                intents: &others,
-                detections: inputs.detections,
-            },
-            &p.detector,
-            &p.regions,
-            v,
-        );
-        // dmpc_controller: solves while any conflict is flagged, otherwise idle
-        // (and forgets its plan, so a later engagement warm-starts from tracking).
-        let dmpc = if status.any() && p.policy != Policy::TrackOnly {
-            let out = self.dmpc.solve(&DmpcInputs {
-                step: inputs.step,
-                state: *inputs.state,
-                applied_input_rad_s: inputs.last_heading_rate_rad_s,
-                reference,
-                neighbours: &others,
-                obstacles: inputs.detections,
-            });
-            LayerCommand {
-                layer: Layer::Dmpc,
-                heading_rate_rad_s: out.heading_rate_rad_s,
-                valid: out.valid,
-                predicted: out.predicted,
-                controls: out.controls,
-                solve_time_s: out.solve_time_s,
-            }
-        } else {
-            self.dmpc.reset();
-            LayerCommand::idle(Layer::Dmpc)
-        };
-        // reactive_guard.
-        let r = reactive_guard::command(
-            inputs.step,
+        let k = inputs.step;
+        let planned = self.planner.step(inputs.state, inputs.detections);
+        let reference = self.planner.reference();
+        let status = self.detector.step(
+            k,
             inputs.state,
-            &status,
-            &others,
+            &planned.track,
+            reference,
+            inputs.intents,
             inputs.detections,
-            &p.reactive,
-            v,
         );
-        let reactive = LayerCommand {
-            layer: Layer::Reactive,
-            heading_rate_rad_s: r.heading_rate_rad_s,
-            valid: r.valid,
-            controls: vec![r.heading_rate_rad_s; r.predicted.len()],
-            predicted: r.predicted,
-            solve_time_s: 0.0,
-        };
-        // arbiter.
-        let decision = arbitrate(
-            p.policy,
+        let dmpc = self.dmpc.step(
+            k,
+            inputs.state,
+            inputs.last_heading_rate_rad_s,
             &status,
-            &Candidates {
-                track: &track,
-                replanned,
+            reference,
+            inputs.intents,
+            inputs.detections,
+        );
+        let reactive =
+            self.reactive
+                .step(k, inputs.state, &status, inputs.intents, inputs.detections);
+        let (decision, intent) = self.arbiter.step(
+            k,
+            inputs.state,
+            &ArbiterInputs {
+                status: &status,
+                track: &planned.track,
                 dmpc: &dmpc,
                 reactive: &reactive,
             },
         );
-        let intent = arbiter::intent(
-            self.id,
-            inputs.step,
-            inputs.state,
-            v.speed_m_s,
-            v.period_s,
-            &decision.command,
-        );
         StackOutputs {
-            reference_revision: revision,
-            replanned,
-            track,
+            reference_revision: planned.revision,
+            replanned: planned.replanned,
+            track: planned.track,
             status,
             dmpc,
             reactive,

@@ -101,12 +101,16 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let total: u64 = failures.iter().sum();
     let _ = writeln!(
         s,
-        "\nFailures per test over {} tests: min {}, median {}, max {}. Pooled: {} m flown per UAV per failure. (Min separation in the Mean row is the minimum over tests.)",
+        "\nFailures per test over {} tests: min {}, median {}, max {}. Pooled: {}. (Min separation in the Mean row is the minimum over tests.)",
         results.len(),
         failures.iter().min().copied().unwrap_or(0),
         median(&mut failures),
         failures.iter().max().copied().unwrap_or(0),
-        if total == 0 { "no failure".to_string() } else { format!("{:.2}", distance / total as f64) },
+        if total == 0 {
+            "no failure".to_string()
+        } else {
+            format!("{:.2} m flown per UAV per failure", distance / total as f64)
+        },
     );
     s
 }
@@ -206,6 +210,19 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
         sum(results[1]) as f64 / results[1].len().max(1) as f64,
         collision_free(mean_cfd(results[0])),
         collision_free(mean_cfd(results[1])),
+    );
+    // Distance flown per UAV over all tests / failures over all tests: defined
+    // (bounded) even when a test has no failure and the Mean row cannot be.
+    let pooled = |r: &[TestResult]| {
+        let total = sum(r);
+        (total > 0)
+            .then(|| r.iter().map(|t| t.metrics.distance_per_uav_m).sum::<f64>() / total as f64)
+    };
+    let _ = writeln!(
+        s,
+        "| Pooled | | | | {} | {} |",
+        collision_free(pooled(results[0])),
+        collision_free(pooled(results[1])),
     );
     let _ = writeln!(
         s,

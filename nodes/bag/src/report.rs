@@ -1,0 +1,423 @@
+//! The metrics of a run computed from its bag alone.
+//!
+//! The frames are rebuilt exactly as the in-process runner builds them
+//! (`nodes/runner/src/run.rs`, `fn frame`), one per step k = 0..=steps:
+//! - each UAV's pose and heading rate (the rate applied over the step that ended at k)
+//!   from `/uav<i>/state` with `step == k`;
+//! - its layer from the arbiter's `/uav<i>/cmd` with `step == k − 1` (the command
+//!   applied over the step that ended at k); frame 0 has layer `none`, as in the runner;
+//! - the obstacles from `/world/truth` with `step == k`, UAV entries (kind `UAV`)
+//!   left out since the UAVs come from their state topics;
+//! - the UAVs in the order of the `hcas_run` record's `uav_ids` (the scenario's), or by
+//!   id when the record has none;
+//! - each UAV's reference for cross-track error and overhead: revision 0 of
+//!   `/uav<i>/reference_path` (the original path; later revisions are replans);
+//! - R_s, T and the expected step count from the `hcas_run` metadata record;
+//! - a message repeated exactly (a lockstep resend: the simulator resends a step whose
+//!   commands are slow, a node answers a repeated input with its output again) counts
+//!   once; two different messages for one step are an error.
+//!
+//! The reference path is rebuilt from its samples and `spacing` with
+//! [`ClosedPath::from_uniform_samples`], exactly the runner's path.
+
+use std::collections::BTreeMap;
+
+use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame, UavSample};
+use hcas_core::path::ClosedPath;
+use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState};
+use hcas_msgs::msg::{HeadingRateCommand, Obstacle, ObstacleArray, ReferencePath};
+use nalgebra::{Point2, Vector2};
+
+use crate::error::{BagError, Result};
+use crate::read::Bag;
+use crate::run_info::{RunInfo, RUN_METADATA};
+
+/// Ground truth topic (every object, exact, each step).
+pub const TRUTH_TOPIC: &str = "/world/truth";
+
+/// `/uav<id>/<leaf>`.
+pub fn uav_topic(id: u32, leaf: &str) -> String {
+    format!("/uav{id}/{leaf}")
+}
+
+/// The frames of a recorded run, with what the metrics need besides.
+#[derive(Debug, Clone)]
+pub struct RunFrames {
+    /// The run parameters (`hcas_run`).
+    pub run: RunInfo,
+    /// UAV ids in frame order.
+    pub uav_ids: Vec<u32>,
+    /// Original reference path of each UAV, in frame order.
+    pub references: Vec<ClosedPath>,
+    /// Frames k = 0..=last, contiguous.
+    pub frames: Vec<TruthFrame>,
+    /// True when the frames cover every step the run was asked for (0..=steps).
+    pub complete: bool,
+}
+
+/// The report of a bag: the run's parameters and metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagReport {
+    /// The run parameters (`hcas_run`).
+    pub run: RunInfo,
+    /// UAV ids in frame order.
+    pub uav_ids: Vec<u32>,
+    /// The metrics over the frames found.
+    pub metrics: RunMetrics,
+    /// Frames used (steps + 1 for a complete bag).
+    pub frames: u64,
+    /// False for a recovered bag that lost its last steps: the metrics then cover
+    /// frames 0..frames only.
+    pub complete: bool,
+}
+
+/// The run's metrics from the bag alone (see the module docs for how the frames are
+/// built). A bag opened with [`Bag::open`] must hold every step 0..=steps; one read
+/// with [`Bag::recover`] gives the metrics of the complete steps it holds, with
+/// `complete = false` if steps are missing at the end.
+pub fn report(bag: &Bag) -> Result<BagReport> {
+    let f = run_frames(bag)?;
+    let mut acc = MetricsAccumulator::new(f.run.radius_safe_m, f.run.period_s, f.references);
+    for frame in &f.frames {
+        acc.add(frame);
+    }
+    Ok(BagReport {
+        metrics: acc.finish(),
+        frames: f.frames.len() as u64,
+        complete: f.complete,
+        uav_ids: f.uav_ids,
+        run: f.run,
+    })
+}
+
+struct UavTopics {
+    states: BTreeMap<u64, UavSample>,
+    layers: BTreeMap<u64, Layer>,
+    reference: ClosedPath,
+}
+
+/// The frames, references and parameters of a recorded run (what [`report`] feeds the
+/// metrics; also what a plot of the run needs).
+pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
+    let err = |problem: String| BagError::Report {
+        path: bag.path().to_path_buf(),
+        problem,
+    };
+    let run = bag.run_info()?.ok_or_else(|| BagError::Metadata {
+        path: bag.path().to_path_buf(),
+        record: RUN_METADATA.into(),
+        problem: "no such record: the bag does not say R_s, T and the steps of its run \
+                  (BagWriter::write_run_info writes it)"
+            .into(),
+    })?;
+    let uav_ids = if run.uav_ids.is_empty() {
+        let mut ids: Vec<u32> = bag
+            .topics_where(|t| parse_state_topic(t).is_some())
+            .into_iter()
+            .filter_map(parse_state_topic)
+            .collect();
+        ids.sort_unstable();
+        ids
+    } else {
+        run.uav_ids.clone()
+    };
+    if uav_ids.is_empty() {
+        return Err(err("no /uav<i>/state topic: the bag holds no UAV".into()));
+    }
+    let mut uavs = Vec::with_capacity(uav_ids.len());
+    for &id in &uav_ids {
+        uavs.push(uav_topics(bag, id)?);
+    }
+    let truth = truth_by_step(bag)?;
+
+    // Frames 0..=last, as long as every input of frame k is there.
+    let mut frames = Vec::new();
+    for k in 0u64.. {
+        let Some(obstacles) = truth.get(&k) else {
+            break;
+        };
+        let mut samples = Vec::with_capacity(uavs.len());
+        for u in &uavs {
+            let Some(sample) = u.states.get(&k) else {
+                break;
+            };
+            let layer = if k == 0 {
+                Some(Layer::None)
+            } else {
+                u.layers.get(&(k - 1)).copied()
+            };
+            let Some(layer) = layer else {
+                break;
+            };
+            samples.push(UavSample { layer, ..*sample });
+        }
+        if samples.len() < uavs.len() {
+            break;
+        }
+        frames.push(TruthFrame {
+            step: k,
+            uavs: samples,
+            obstacles: obstacles.clone(),
+        });
+    }
+    let next = frames.len() as u64;
+    let missing_at = |k: u64| -> String {
+        let mut what = Vec::new();
+        if !truth.contains_key(&k) {
+            what.push(format!("{TRUTH_TOPIC} step {k}"));
+        }
+        for (u, id) in uavs.iter().zip(&uav_ids) {
+            if !u.states.contains_key(&k) {
+                what.push(format!("{} step {k}", uav_topic(*id, "state")));
+            }
+            if k > 0 && !u.layers.contains_key(&(k - 1)) {
+                what.push(format!("{} step {}", uav_topic(*id, "cmd"), k - 1));
+            }
+        }
+        what.join(", ")
+    };
+    if frames.is_empty() {
+        return Err(err(format!("no frame 0: missing {}", missing_at(0))));
+    }
+    // Data past the first incomplete step is a gap, not a cut-off end.
+    let beyond =
+        truth.keys().any(|&s| s > next) || uavs.iter().any(|u| u.states.keys().any(|&s| s > next));
+    if beyond {
+        return Err(err(format!(
+            "step {next} is incomplete (missing {}) but later steps are recorded",
+            missing_at(next)
+        )));
+    }
+    let last = next - 1;
+    let complete = last >= run.steps;
+    if last > run.steps {
+        return Err(err(format!(
+            "the bag holds steps 0..={last}, but {RUN_METADATA} says the run flew {} steps",
+            run.steps
+        )));
+    }
+    if !complete && bag.recovery().is_none() {
+        return Err(err(format!(
+            "the bag holds steps 0..={last} of the run's {} (missing {})",
+            run.steps,
+            missing_at(next)
+        )));
+    }
+    Ok(RunFrames {
+        references: uavs.into_iter().map(|u| u.reference).collect(),
+        run,
+        uav_ids,
+        frames,
+        complete,
+    })
+}
+
+fn parse_state_topic(topic: &str) -> Option<u32> {
+    let id = topic.strip_prefix("/uav")?.strip_suffix("/state")?;
+    if id.is_empty() || !id.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    id.parse().ok()
+}
+
+fn uav_topics(bag: &Bag, id: u32) -> Result<UavTopics> {
+    let err = |problem: String| BagError::Report {
+        path: bag.path().to_path_buf(),
+        problem,
+    };
+    let state_topic = uav_topic(id, "state");
+    let mut states = BTreeMap::new();
+    let mut seen_states = BTreeMap::new();
+    for m in bag.decode::<hcas_msgs::msg::UavState>(&state_topic)? {
+        let s = m.msg;
+        if s.uav_id != id {
+            return Err(err(format!(
+                "{state_topic} step {}: uav_id is {}, expected {id}",
+                s.step, s.uav_id
+            )));
+        }
+        let sample = UavSample {
+            id,
+            state: UavState {
+                x: s.pose.x,
+                y: s.pose.y,
+                heading: s.pose.heading,
+            },
+            heading_rate_rad_s: s.heading_rate,
+            layer: Layer::None,
+        };
+        // A lockstep resend repeats the message of its step exactly; anything else
+        // is two different answers for one step.
+        match seen_states.get(&s.step) {
+            Some(prev) if *prev == s => continue,
+            Some(_) => {
+                return Err(err(format!(
+                    "{state_topic}: two different messages for step {}",
+                    s.step
+                )))
+            }
+            None => {}
+        }
+        states.insert(s.step, sample);
+        seen_states.insert(s.step, s);
+    }
+    let cmd_topic = uav_topic(id, "cmd");
+    let mut layers = BTreeMap::new();
+    let mut seen_cmds = BTreeMap::new();
+    for m in bag.decode::<HeadingRateCommand>(&cmd_topic)? {
+        let c = m.msg;
+        let layer = Layer::from_code(c.layer).ok_or_else(|| {
+            err(format!(
+                "{cmd_topic} step {}: layer {} is not one of 0 (TRACK) .. 4 (NONE)",
+                c.step, c.layer
+            ))
+        })?;
+        match seen_cmds.get(&c.step) {
+            Some(prev) if *prev == c => continue,
+            Some(_) => {
+                return Err(err(format!(
+                    "{cmd_topic}: two different commands for step {}",
+                    c.step
+                )))
+            }
+            None => {}
+        }
+        layers.insert(c.step, layer);
+        seen_cmds.insert(c.step, c);
+    }
+    let path_topic = uav_topic(id, "reference_path");
+    let original = bag
+        .decode::<ReferencePath>(&path_topic)?
+        .into_iter()
+        .map(|m| m.msg)
+        .find(|p| p.revision == 0)
+        .ok_or_else(|| {
+            err(format!(
+                "{path_topic} has no revision 0 (the original path the metrics measure against)"
+            ))
+        })?;
+    let reference =
+        reference_path(&original).map_err(|e| err(format!("{path_topic} revision 0: {e}")))?;
+    Ok(UavTopics {
+        states,
+        layers,
+        reference,
+    })
+}
+
+fn truth_by_step(bag: &Bag) -> Result<BTreeMap<u64, Vec<ObjectSnapshot>>> {
+    let mut truth = BTreeMap::new();
+    let mut seen = BTreeMap::new();
+    for m in bag.decode::<ObstacleArray>(TRUTH_TOPIC)? {
+        let a = m.msg;
+        let mut objects = Vec::with_capacity(a.obstacles.len());
+        for o in &a.obstacles {
+            match snapshot(o) {
+                Ok(Some(s)) => objects.push(s),
+                Ok(None) => {}
+                Err(problem) => {
+                    return Err(BagError::Report {
+                        path: bag.path().to_path_buf(),
+                        problem: format!("{TRUTH_TOPIC} step {}: {problem}", a.step),
+                    })
+                }
+            }
+        }
+        match seen.get(&a.step) {
+            Some(prev) if *prev == a => continue,
+            Some(_) => {
+                return Err(BagError::Report {
+                    path: bag.path().to_path_buf(),
+                    problem: format!("{TRUTH_TOPIC}: two different messages for step {}", a.step),
+                })
+            }
+            None => {}
+        }
+        truth.insert(a.step, objects);
+        seen.insert(a.step, a);
+    }
+    Ok(truth)
+}
+
+/// An `Obstacle` message as the core's snapshot; `None` for a UAV entry.
+fn snapshot(o: &Obstacle) -> Result<Option<ObjectSnapshot>, String> {
+    let kind = ObjectKind::from_code(o.kind).ok_or_else(|| {
+        format!(
+            "object {}: kind {} is not one of 0 (STATIC), 1 (DYNAMIC), 2 (UAV)",
+            o.id, o.kind
+        )
+    })?;
+    if kind == ObjectKind::Uav {
+        return Ok(None);
+    }
+    for (field, v) in [
+        ("x", o.x),
+        ("y", o.y),
+        ("vx", o.vx),
+        ("vy", o.vy),
+        ("radius", o.radius),
+    ] {
+        if !v.is_finite() {
+            return Err(format!("object {}: {field} = {v} is not finite", o.id));
+        }
+    }
+    if o.radius < 0.0 {
+        return Err(format!("object {}: radius {} < 0", o.id, o.radius));
+    }
+    Ok(Some(ObjectSnapshot {
+        id: o.id,
+        kind,
+        position: Point2::new(o.x, o.y),
+        velocity: Vector2::new(o.vx, o.vy),
+        radius_m: o.radius,
+    }))
+}
+
+/// A `ReferencePath` message as the closed path it was made from.
+fn reference_path(p: &ReferencePath) -> Result<ClosedPath, String> {
+    let points: Vec<Point2<f64>> = p.points.iter().map(|s| Point2::new(s.x, s.y)).collect();
+    ClosedPath::from_uniform_samples(points, p.spacing).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn state_topics_parse() {
+        assert_eq!(parse_state_topic("/uav12/state"), Some(12));
+        assert_eq!(parse_state_topic("/uav/state"), None);
+        assert_eq!(parse_state_topic("/uav1/state/x"), None);
+        assert_eq!(parse_state_topic("/uav+1/state"), None);
+    }
+
+    #[test]
+    fn obstacle_messages_map_to_snapshots() {
+        let o = Obstacle {
+            id: 7,
+            kind: Obstacle::DYNAMIC,
+            cooperative: false,
+            x: 1.0,
+            y: 2.0,
+            vx: 3.0,
+            vy: -4.0,
+            radius: 5.0,
+        };
+        let s = snapshot(&o).unwrap().unwrap();
+        assert_eq!(s.kind, ObjectKind::Dynamic);
+        assert_eq!((s.position.x, s.position.y), (1.0, 2.0));
+        assert_eq!((s.velocity.x, s.velocity.y, s.radius_m), (3.0, -4.0, 5.0));
+        let uav = Obstacle {
+            kind: Obstacle::UAV,
+            ..o.clone()
+        };
+        assert_eq!(snapshot(&uav).unwrap(), None);
+        let bad = Obstacle {
+            kind: 9,
+            ..o.clone()
+        };
+        assert!(snapshot(&bad).unwrap_err().contains("kind 9"));
+        let nan = Obstacle { x: f64::NAN, ..o };
+        assert!(snapshot(&nan).unwrap_err().contains("x = NaN"));
+    }
+}

@@ -1,0 +1,251 @@
+//! `hcas simulate` → bag → `hcas report` / `hcas replay --node`, and bad bags, through
+//! the binary (no DDS).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const REPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+const HEAD_ON: &str = "tests/scenarios/head_on_pair.yaml";
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(REPO).join(p)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hcas-bag-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn hcas(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hcas"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("run hcas")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Runs `hcas simulate` into `dir`, returning its metrics table and the bag.
+fn simulate(dir: &Path, scenario: &str, steps: u64) -> (String, PathBuf) {
+    let o = hcas(&[
+        "simulate",
+        "--scenario",
+        repo(scenario).to_str().unwrap(),
+        "--steps",
+        &steps.to_string(),
+        "--bag-dir",
+        dir.to_str().unwrap(),
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "simulate failed:\n{out}\n{err}");
+    let start = out.find("\n\n").expect("header line") + 2;
+    let end = out.find("\nbag written to ").expect("bag line");
+    let table = out[start..end].to_string();
+    let bags: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    assert_eq!(bags.len(), 1, "{bags:?}");
+    assert!(out.contains(&bags[0].display().to_string()), "{out}");
+    (table, bags[0].clone())
+}
+
+#[test]
+fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
+    let dir = tmp("report");
+    let (table, bag) = simulate(&dir, "params/scenarios/paper.yaml", 60);
+    assert!(table.contains("failures") || table.len() > 100, "{table}");
+    let svg = dir.join("run.svg");
+    let o = hcas(&[
+        "report",
+        bag.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "report failed:\n{out}\n{err}");
+    assert!(
+        out.contains(&table),
+        "report:\n{out}\nsimulate table:\n{table}"
+    );
+    assert!(out.contains("scenario paper"), "{out}");
+    assert!(out.contains("60 steps"), "{out}");
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        svg_text.contains("<svg") && svg_text.contains("UAV 1 reference"),
+        "svg"
+    );
+
+    // The bag holds every topic the DDS nodes publish, one message per step.
+    let b = hcas_bag::Bag::open(&bag).unwrap();
+    for t in [
+        "/clock",
+        "/world/truth",
+        "/viz",
+        "/fleet/intent",
+        "/uav1/state",
+        "/uav5/cmd",
+        "/uav3/conflicts",
+    ] {
+        assert!(b.channel(t).is_some(), "no {t}");
+    }
+    assert_eq!(b.channel("/uav1/state").unwrap().message_count, 61);
+    assert_eq!(b.channel("/uav1/cmd").unwrap().message_count, 60);
+    assert_eq!(b.channel("/fleet/intent").unwrap().message_count, 300);
+    let states = b.decode::<hcas_msgs::msg::UavState>("/uav2/state").unwrap();
+    for (k, s) in states.iter().enumerate() {
+        assert_eq!(s.msg.step, k as u64);
+        assert_eq!(s.log_time_ns, (k as u64) * 100_000_000, "log time = k·T");
+        assert_eq!(s.publish_time_ns, s.log_time_ns);
+    }
+}
+
+#[test]
+fn replay_node_finds_no_difference_unchanged_and_the_first_one_changed() {
+    let dir = tmp("replay-node");
+    let (_, bag) = simulate(&dir, HEAD_ON, 250);
+    let b = bag.to_str().unwrap();
+    let sc = repo(HEAD_ON);
+    let sc = sc.to_str().unwrap();
+    for node in [
+        "path_planner",
+        "conflict_detector",
+        "dmpc_controller",
+        "reactive_guard",
+        "arbiter",
+    ] {
+        let o = hcas(&["replay", "--node", node, "--uav", "1", "--scenario", sc, b]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{node}: {out}\n{err}");
+        assert!(
+            out.contains("250 steps replayed, no difference"),
+            "{node}: {out}"
+        );
+    }
+    // A changed layer: a shorter warning time flags conflicts later.
+    let o = hcas(&[
+        "replay",
+        "--node",
+        "conflict_detector",
+        "--uav",
+        "1",
+        "-p",
+        "conflict_detector.warning_time_s:=2.0",
+        b,
+    ]);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+    let summary = out.lines().last().unwrap();
+    assert!(summary.contains("steps differ; first at step "), "{out}");
+    assert!(summary.contains("/uav1/conflicts"), "{summary}");
+    let first = out.lines().next().unwrap();
+    assert!(
+        first.starts_with("step ") && first.contains("recorded"),
+        "{first}"
+    );
+    // Its first differing step is also the first line's.
+    let k: &str = summary
+        .split("first at step ")
+        .nth(1)
+        .unwrap()
+        .split(':')
+        .next()
+        .unwrap();
+    assert!(
+        first.starts_with(&format!("step {k}: ")),
+        "{first} / {summary}"
+    );
+
+    // Misuse: no --uav, a UAV not in the run.
+    let o = hcas(&["replay", "--node", "arbiter", b]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("--uav"));
+    let o = hcas(&["replay", "--node", "arbiter", "--uav", "9", b]);
+    let (_, err) = text(&o);
+    assert!(
+        !o.status.success() && err.contains("no UAV 9") && err.contains(b),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_bags_are_clear_errors_naming_the_file() {
+    let dir = tmp("bad");
+    let (_, bag) = simulate(&dir, HEAD_ON, 20);
+    let bytes = std::fs::read(&bag).unwrap();
+    let check = |path: &Path, want: &str, extra: &[&str]| {
+        let mut args = vec!["report", path.to_str().unwrap()];
+        args.extend(extra);
+        let o = hcas(&args);
+        let (out, err) = text(&o);
+        assert!(!o.status.success(), "{path:?} must fail: {out}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            err.contains(path.to_str().unwrap()),
+            "the error names the file: {err}"
+        );
+        assert!(err.contains(want), "expected {want:?} in: {err}");
+    };
+    // Truncated: no summary; the error suggests --recover.
+    let cut = dir.join("truncated.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    check(&cut, "--recover", &[]);
+    // Recovered, it holds only the first steps: the report says so.
+    let o = hcas(&["report", "--recover", cut.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    if o.status.success() {
+        assert!(out.contains("recovered"), "{out}");
+    } else {
+        assert!(
+            err.contains(cut.to_str().unwrap()) && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+    // Garbage.
+    let garbage = dir.join("garbage.mcap");
+    std::fs::write(&garbage, b"not a bag at all").unwrap();
+    check(&garbage, "", &[]);
+    // Wrong profile.
+    let wrong = dir.join("profile.mcap");
+    {
+        let f = std::io::BufWriter::new(std::fs::File::create(&wrong).unwrap());
+        let mut w = mcap::WriteOptions::new().profile("ros1").create(f).unwrap();
+        w.finish().unwrap();
+    }
+    check(&wrong, "ros1", &[]);
+    // An unknown schema on a topic the report needs.
+    let odd = dir.join("unknown_schema.mcap");
+    {
+        let mut w = hcas_bag::BagWriter::create(&odd, hcas_bag::BagOptions::default()).unwrap();
+        w.write_run_info(&hcas_bag::RunInfo {
+            scenario: "x".into(),
+            seed: 1,
+            policy: "hierarchical".into(),
+            sensing: "deterministic".into(),
+            radius_safe_m: 30.0,
+            period_s: 0.1,
+            steps: 1,
+            uav_ids: vec![1],
+        })
+        .unwrap();
+        let qos = hcas_bag::QosDescription::default();
+        let id = w
+            .add_channel("/uav1/state", "odd_msgs/msg/Thing", "float64 x\n", &qos)
+            .unwrap();
+        w.write_raw(id, 0, 0, &[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+            .unwrap();
+        w.finish().unwrap();
+    }
+    check(&odd, "odd_msgs/msg/Thing", &[]);
+    // Missing file.
+    check(&dir.join("missing.mcap"), "", &[]);
+}

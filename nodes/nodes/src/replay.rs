@@ -1,0 +1,225 @@
+//! `hcas replay` over DDS: a node `/hcas_replay` that republishes a bag's messages
+//! with their recorded timing, like `ros2 bag play`.
+//!
+//! - One publisher per replayed channel, typed by the channel's schema (the types
+//!   of [`crate::recorder::with_type`]); each message is decoded from its CDR and
+//!   published, so the subscribers get the recorded bytes.
+//! - QoS: reliable, volatile, keep-last with the depth of the channel's
+//!   `offered_qos_profiles` (10 when it has none).
+//! - Timing: message i goes out at `start + (log_time_i − log_time_0) / rate`.
+//! - `/clock`: replayed from the bag's `/clock` channel whenever it has one, also when
+//!   `topics` leaves it out (the time of the replayed data), unless `clock` is false.
+//! - `remaps`: `from:=to` renames a topic (exact, fully qualified names).
+
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+use anyhow::{anyhow, bail, Context, Result};
+use futures::future::BoxFuture;
+use hcas_bag::Bag;
+use hcas_msgs::RosMessage;
+use hcas_ros::{Network, Publisher, RosNode, Shutdown};
+
+use crate::recorder::{with_type, TypeVisitor};
+
+/// How to replay.
+#[derive(Debug, Clone)]
+pub struct ReplayConfig {
+    /// Playback speed (1 = recorded timing); > 0.
+    pub rate: f64,
+    /// Only these topics (recorded names); all when empty.
+    pub topics: Vec<String>,
+    /// `(from, to)` topic renames.
+    pub remaps: Vec<(String, String)>,
+    /// Replay `/clock` also when `topics` leaves it out.
+    pub clock: bool,
+    /// Wait this long after creating the publishers (discovery), as `ros2 bag play --delay`.
+    pub delay: Duration,
+    /// Before starting, wait (up to this long) until every publisher has a subscriber.
+    pub wait_for_subscribers: Option<Duration>,
+    pub domain_id: Option<u16>,
+    pub network: Network,
+}
+
+impl Default for ReplayConfig {
+    fn default() -> Self {
+        Self {
+            rate: 1.0,
+            topics: Vec::new(),
+            remaps: Vec::new(),
+            clock: true,
+            delay: Duration::from_millis(500),
+            wait_for_subscribers: None,
+            domain_id: None,
+            network: Network::Loopback,
+        }
+    }
+}
+
+/// What a replay published.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReplayStats {
+    /// Messages per published topic (after remapping).
+    pub messages: BTreeMap<String, u64>,
+    /// Recorded time span replayed [s].
+    pub span_s: f64,
+    /// Stopped early by a shutdown request.
+    pub interrupted: bool,
+}
+
+trait AnyPublisher: Send + Sync {
+    fn publish<'a>(&'a self, cdr: &'a [u8]) -> BoxFuture<'a, Result<()>>;
+    fn subscriber_count(&self, node: &hcas_ros::ros2_client::Node) -> usize;
+    fn topic(&self) -> &str;
+}
+
+impl<M: RosMessage> AnyPublisher for Publisher<M> {
+    fn publish<'a>(&'a self, cdr: &'a [u8]) -> BoxFuture<'a, Result<()>> {
+        Box::pin(async move {
+            let m: M = hcas_msgs::cdr::from_bytes(cdr).map_err(|e| {
+                anyhow!(
+                    "decode a {} message for {}: {e}",
+                    M::TYPE_NAME,
+                    self.topic()
+                )
+            })?;
+            self.publish_async(m).await?;
+            Ok(())
+        })
+    }
+
+    fn subscriber_count(&self, node: &hcas_ros::ros2_client::Node) -> usize {
+        self.inner().get_subscription_count(node)
+    }
+
+    fn topic(&self) -> &str {
+        Publisher::topic(self)
+    }
+}
+
+struct MakePublisher<'a> {
+    node: &'a mut RosNode<()>,
+    topic: &'a str,
+    depth: usize,
+}
+
+impl TypeVisitor for MakePublisher<'_> {
+    type Output = Result<Box<dyn AnyPublisher>>;
+    fn visit<M: RosMessage>(self) -> Self::Output {
+        let p = self
+            .node
+            .publisher::<M>(self.topic, self.depth)
+            .with_context(|| format!("replay: publish on {} ({})", self.topic, M::TYPE_NAME))?;
+        Ok(Box::new(p))
+    }
+}
+
+/// Replays `bag` (see the module docs) until its last message or `shutdown`.
+pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Result<ReplayStats> {
+    if !(cfg.rate > 0.0 && cfg.rate.is_finite()) {
+        bail!("--rate {}: expected a number > 0", cfg.rate);
+    }
+    let path = bag.path().display().to_string();
+    for t in &cfg.topics {
+        if bag.channel(t).is_none() {
+            let known: Vec<&str> = bag.channels().iter().map(|c| c.topic.as_str()).collect();
+            bail!(
+                "{path}: no topic {t} in the bag (it has {})",
+                known.join(", ")
+            );
+        }
+    }
+    let selected: Vec<&hcas_bag::ChannelInfo> = bag
+        .channels()
+        .iter()
+        .filter(|c| {
+            cfg.topics.is_empty()
+                || cfg.topics.contains(&c.topic)
+                || (cfg.clock && c.topic == "/clock")
+        })
+        .collect();
+    let mut b = RosNode::builder("hcas_replay")
+        .args(Vec::<String>::new())
+        .network(cfg.network)
+        .install_signals(false)
+        .install_logging(false);
+    if let Some(d) = cfg.domain_id {
+        b = b.domain_id(d);
+    }
+    let mut node = b.build(|_| Ok(()))?;
+    let mut pubs: BTreeMap<u16, Box<dyn AnyPublisher>> = BTreeMap::new();
+    for c in &selected {
+        let depth = c
+            .qos()
+            .ok()
+            .and_then(|q| q.first().map(|q| q.depth as usize))
+            .filter(|&d| d > 0)
+            .unwrap_or(10);
+        let topic = cfg
+            .remaps
+            .iter()
+            .find(|(from, _)| *from == c.topic)
+            .map_or(c.topic.as_str(), |(_, to)| to.as_str());
+        let p = with_type(
+            &c.type_name,
+            MakePublisher {
+                node: &mut node,
+                topic,
+                depth,
+            },
+        )
+        .ok_or_else(|| {
+            anyhow!(
+                "{path}: topic {} has type {}, which replay cannot publish",
+                c.topic,
+                c.type_name
+            )
+        })??;
+        pubs.insert(c.id, p);
+    }
+    if let Some(limit) = cfg.wait_for_subscribers {
+        let deadline = tokio::time::Instant::now() + limit;
+        while pubs.values().any(|p| p.subscriber_count(node.node()) == 0) {
+            if tokio::time::Instant::now() >= deadline {
+                let missing: Vec<&str> = pubs
+                    .values()
+                    .filter(|p| p.subscriber_count(node.node()) == 0)
+                    .map(|p| p.topic())
+                    .collect();
+                bail!(
+                    "replay: no subscriber on {} within {limit:?}",
+                    missing.join(", ")
+                );
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+    tokio::time::sleep(cfg.delay).await;
+    let topics: Vec<&str> = selected.iter().map(|c| c.topic.as_str()).collect();
+    let mut stats = ReplayStats::default();
+    let start = tokio::time::Instant::now();
+    let mut first: Option<u64> = None;
+    let mut last = 0u64;
+    for m in bag.messages(Some(&topics))? {
+        let m = m?;
+        let t0 = *first.get_or_insert(m.log_time_ns);
+        let offset = m.log_time_ns.saturating_sub(t0);
+        last = offset;
+        let at = start + Duration::from_secs_f64(offset as f64 * 1e-9 / cfg.rate);
+        tokio::select! {
+            _ = tokio::time::sleep_until(at) => {}
+            _ = shutdown.wait() => { stats.interrupted = true; break; }
+        }
+        let p = &pubs[&m.channel.id];
+        p.publish(&m.data)
+            .await
+            .with_context(|| format!("{path}: message {} on {}", m.sequence, m.channel.topic))?;
+        *stats.messages.entry(p.topic().to_string()).or_default() += 1;
+    }
+    stats.span_s = last as f64 * 1e-9;
+    // Let reliable writers deliver the last samples.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    drop(pubs);
+    node.shutdown().await;
+    Ok(stats)
+}
