@@ -12,11 +12,10 @@ echo "== cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 echo "== cargo test"
 cargo test --workspace
-echo "== DDS tests, inside a private loopback-only network namespace"
-bash tests/netns.sh cargo test -p hcas_ros -- --include-ignored
-# The launch tests of hcas_nodes (26 processes each) are not in this script yet: they
-# did not finish on the loaded build machine of the session that wrote them. Run them
-# with: bash tests/netns.sh cargo test -p hcas_nodes -- --include-ignored --test-threads=1
+echo "== DDS tests (every #[ignore]d test), inside a private loopback-only network namespace"
+# One at a time: the launch tests start 26 node processes each, and the realtime one
+# measures command gaps.
+bash tests/netns.sh cargo test --workspace -- --ignored --test-threads=1
 echo "== ROS 2 Python stack and hcas_msgs (rosidl)"
 bash tests/interop/setup.sh
 # shellcheck disable=SC1091

@@ -5,6 +5,7 @@ mod bag_cmds;
 mod inputs;
 mod plot;
 
+use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -268,15 +269,9 @@ fn main() -> Result<std::process::ExitCode> {
         })?;
         return Ok(hcas_nodes::node_main(kind, args));
     }
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            // The recorder and replay nodes run in this process: keep RustDDS's
-            // discovery chatter out of the terminal.
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| "info,rustdds=warn,ros2_client=warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    // The recorder and replay nodes run in this process: the nodes' terminal logging
+    // (RustDDS's discovery chatter held back, its known harmless errors dropped).
+    hcas_ros::logging::init(hcas_ros::logging::Level::Info);
     match cli.command {
         Command::Node { .. } => unreachable!("handled above"),
         Command::Launch(args) => launch(args)?,
@@ -450,7 +445,41 @@ fn main() -> Result<std::process::ExitCode> {
     Ok(std::process::ExitCode::SUCCESS)
 }
 
+/// `tests/netns.sh`: runs its arguments in a private network namespace whose only
+/// interface is a loopback with multicast.
+const NETNS_SCRIPT: &str = include_str!("../../../tests/netns.sh");
+
+/// Where `lo` lacks multicast, DDS bound to loopback discovers nothing
+/// ([`hcas_ros::Network`]): `hcas launch` then runs again, with the same arguments,
+/// inside a private network namespace (`tests/netns.sh`), where the fleet talks over
+/// a loopback of its own. Returns only if that is not needed.
+fn launch_in_private_namespace_if_needed(a: &LaunchArgs) -> Result<()> {
+    if a.network
+        || std::env::var_os("HCAS_NETNS").is_some_and(|v| v == "1")
+        || hcas_ros::loopback_multicast() != Some(false)
+    {
+        return Ok(());
+    }
+    eprintln!(
+        "note: the loopback interface has no multicast, which DDS discovery over 127.0.0.1 \
+         needs; the fleet runs in a private network namespace instead (ROS 2 tools outside \
+         it do not see it: enable multicast on lo as root with `ip link set lo multicast on; \
+         ip route add 224.0.0.0/4 dev lo` to run on this machine's loopback)"
+    );
+    let exe = std::env::current_exe().context("locate the hcas executable")?;
+    let err = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(NETNS_SCRIPT)
+        .arg("netns.sh")
+        .arg(exe)
+        .args(std::env::args_os().skip(1))
+        .exec();
+    Err(anyhow::Error::new(err)
+        .context("run `hcas launch` in a private network namespace (needs bash, unshare and ip)"))
+}
+
 fn launch(a: LaunchArgs) -> Result<()> {
+    launch_in_private_namespace_if_needed(&a)?;
     let files = a.common.files()?;
     let mut overrides = files.overrides;
     if let Some(p) = a.policy {

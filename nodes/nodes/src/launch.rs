@@ -15,6 +15,10 @@
 //! Discovery stays on loopback unless `network` is set (`HCAS_DDS_NETWORK=all`
 //! in the nodes' environment). When the simulator has flown every step the other
 //! nodes get SIGINT (then SIGKILL after 5 s), and the simulator's summary is read.
+//! A node that exits before the simulator has finished ends a lockstep launch with an
+//! error naming it (the fleet would wait for it forever); in a realtime launch the run
+//! goes on without it — the arbiter falls back to the layers still answering — and the
+//! launcher logs a warning naming it.
 //!
 //! **Recording** ([`start_recorded`]): the launcher also runs the recorder node
 //! `/hcas_recorder` ([`crate::recorder`]) in its own process, writing
@@ -30,6 +34,7 @@ use std::time::Duration;
 use anyhow::{anyhow, bail, Context, Result};
 use hcas_core::params::{overrides_file_text, ParamFile, ParamValue};
 use hcas_core::scenario::{ScenarioFile, SensingMode};
+use hcas_runner::fleet_params::SteppingMode;
 use hcas_runner::FleetParams;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
@@ -83,6 +88,10 @@ pub struct Launch {
     pub nodes: Vec<(String, Child)>,
     pub summary_file: PathBuf,
     pub steps: u64,
+    /// `stepping.mode` is `realtime`: a node other than the simulator may exit early.
+    pub realtime: bool,
+    /// Nodes that exited before the run ended (realtime only), with how.
+    pub lost: Vec<(String, std::process::ExitStatus)>,
     /// The recorder of [`start_recorded`].
     pub recorder: Option<Recorder>,
 }
@@ -98,6 +107,9 @@ pub fn node_fqn(uav: Option<u32>, kind: NodeKind) -> String {
 /// Checks the parameters against every node, writes the overrides file and starts
 /// every node (the simulator last).
 pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
+    if !cfg.network && hcas_ros::loopback_multicast() == Some(false) {
+        bail!("{}", hcas_ros::LOOPBACK_WITHOUT_MULTICAST);
+    }
     let spec = ScenarioFile::load(&cfg.scenario_file)?;
     let files = cfg
         .params_files
@@ -105,7 +117,7 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
         .map(|f| ParamFile::load(f))
         .collect::<Result<Vec<_>, _>>()?;
     // The same resolution the in-process runner does: unknown keys, bad values.
-    FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
+    let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
     std::fs::create_dir_all(&cfg.work_dir)
         .with_context(|| format!("create {}", cfg.work_dir.display()))?;
     let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
@@ -168,6 +180,8 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
         nodes,
         summary_file,
         steps,
+        realtime: fleet.stepping.mode == SteppingMode::Realtime,
+        lost: Vec::new(),
         recorder: None,
     })
 }
@@ -275,8 +289,8 @@ pub fn interrupt(child: &Child) {
 impl Launch {
     /// Waits for the simulator to fly every step (`progress(k)` after each), then
     /// stops the other nodes and reads the summary. A node that exits before the
-    /// simulator has finished ends the launch with an error naming it; Ctrl-C stops
-    /// every node.
+    /// simulator has finished ends a lockstep launch with an error naming it and is
+    /// logged in a realtime one (see the module docs); Ctrl-C stops every node.
     pub async fn wait(self, progress: impl FnMut(u64)) -> Result<RunSummary> {
         Ok(self.wait_recorded(progress).await?.0)
     }
@@ -339,7 +353,11 @@ impl Launch {
                 },
                 _ = tokio::time::sleep(Duration::from_millis(200)) => {
                     if let Some((fqn, status)) = self.exited_early() {
-                        break Err(anyhow!("{fqn} exited with {status} before the run ended"));
+                        if !self.realtime {
+                            break Err(anyhow!("{fqn} exited with {status} before the run ended"));
+                        }
+                        tracing::warn!("{fqn} exited with {status}; the realtime run goes on without it");
+                        self.lost.push((fqn, status));
                     }
                 }
                 _ = tokio::signal::ctrl_c() => break Err(anyhow!("interrupted")),
@@ -350,10 +368,14 @@ impl Launch {
         outcome
     }
 
+    /// A node that has exited, taken out of [`Launch::nodes`].
     fn exited_early(&mut self) -> Option<(String, std::process::ExitStatus)> {
-        self.nodes
+        let (i, status) = self
+            .nodes
             .iter_mut()
-            .find_map(|(fqn, c)| c.try_wait().ok().flatten().map(|s| (fqn.clone(), s)))
+            .enumerate()
+            .find_map(|(i, (_, c))| c.try_wait().ok().flatten().map(|s| (i, s)))?;
+        Some((self.nodes.remove(i).0, status))
     }
 
     /// SIGINT to every node still running, SIGKILL after 5 s.

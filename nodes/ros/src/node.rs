@@ -70,11 +70,12 @@ use crate::RosError;
 /// Without an explicit choice the environment variable `HCAS_DDS_NETWORK`
 /// (`loopback` or `all`) decides, so a launcher can pass it to every node.
 ///
-/// A Linux `lo` has no multicast by default. Separate participants (processes, or
-/// `RosNode`s in one process) then still talk over unicast 127.0.0.1, but a
-/// participant does not hear its own writers (a node subscribing to what it
-/// publishes, or to its own `/clock`); the node logs one warning saying so.
-/// `tests/netns.sh` gives a private `lo` with multicast.
+/// A Linux `lo` has no multicast by default, and RustDDS (0.15) bound to 127.0.0.1
+/// then discovers nothing: SPDP goes out, but SEDP finds no locator for the remote
+/// readers (checked with 26 node processes in a loopback-only namespace), so no
+/// topic ever matches. The node logs an error saying so; `hcas launch` runs the
+/// fleet in a private network namespace in that case, and `tests/netns.sh` gives a
+/// private `lo` with multicast.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Network {
     /// Only 127.0.0.1 (the default).
@@ -99,13 +100,23 @@ impl Network {
 }
 
 /// Whether the interface holding 127.0.0.1 has multicast enabled (`None` if there is
-/// no such interface). RustDDS needs it for a participant to hear its own writers.
+/// no such interface). RustDDS bound to loopback needs it to discover anything
+/// ([`Network`]).
 pub fn loopback_multicast() -> Option<bool> {
     netdev::get_interfaces()
         .iter()
         .find(|i| i.ipv4.iter().any(|n| n.addr() == Ipv4Addr::LOCALHOST))
         .map(|i| i.is_multicast())
 }
+
+/// What is wrong when [`loopback_multicast`] is `Some(false)` in [`Network::Loopback`],
+/// and the ways out.
+pub const LOOPBACK_WITHOUT_MULTICAST: &str =
+    "the loopback interface has no multicast, and DDS discovery over 127.0.0.1 needs it: \
+     no topic will match. Enable it (as root: `ip link set lo multicast on; \
+     ip route add 224.0.0.0/4 dev lo`), run inside a private network namespace \
+     (`bash tests/netns.sh …`), or discover over every interface (HCAS_DDS_NETWORK=all, \
+     `hcas launch --network`)";
 
 /// Builds a [`RosNode`]: the defaults a node binary gives, then [`RosNodeBuilder::build`].
 #[derive(Debug, Clone)]
@@ -227,13 +238,7 @@ impl RosNodeBuilder {
         }
         if lo_without_multicast {
             static ONCE: std::sync::Once = std::sync::Once::new();
-            ONCE.call_once(|| {
-                tracing::warn!(
-                    "the loopback interface has no multicast: separate participants still find each other \
-                     over 127.0.0.1, but a publisher and a subscription of the same participant do not; \
-                     run inside tests/netns.sh, or enable it with `ip link set lo multicast on`"
-                )
-            });
+            ONCE.call_once(|| tracing::error!("{LOOPBACK_WITHOUT_MULTICAST}"));
         }
         let shutdown = if self.install_signals {
             Shutdown::install()?

@@ -43,6 +43,8 @@ pub struct UavParams {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FleetParams {
     pub sim: SimParams,
+    /// How the DDS nodes step, as the simulator reads it.
+    pub stepping: SteppingParams,
     /// Indexed like the scenario's `uavs`.
     pub uavs: Vec<UavParams>,
 }
@@ -122,7 +124,7 @@ impl FleetParams {
         let mut done = |(fqn, p): (String, ParamSet)| read.push((fqn, p.read_keys()));
 
         let sim_set = node(SIM_NODE.to_string());
-        SteppingParams::from_params(&sim_set.1)?;
+        let stepping = SteppingParams::from_params(&sim_set.1)?;
         let sim = SimParams {
             vehicle: VehicleParams::from_params(&sim_set.1)?,
             regions: RegionParams::from_params(&sim_set.1)?,
@@ -182,7 +184,11 @@ impl FleetParams {
             }
             .into());
         }
-        Ok(Self { sim, uavs })
+        Ok(Self {
+            sim,
+            stepping,
+            uavs,
+        })
     }
 }
 
