@@ -20,5 +20,5 @@ echo "== ROS 2 Python stack and hcas_msgs (rosidl)"
 bash tests/interop/setup.sh
 # shellcheck disable=SC1091
 source build/interop-env.sh
-echo "== pytest tests/interop"
-"${HCAS_VENV:-$ROOT/.venv}/bin/python" -m pytest tests/interop -q
+echo "== pytest tests/interop, inside a private loopback-only network namespace (rclpy against running nodes)"
+bash tests/netns.sh "${HCAS_VENV:-$ROOT/.venv}/bin/python" -m pytest tests/interop -q

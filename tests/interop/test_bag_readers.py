@@ -15,94 +15,23 @@ must decode every message, and every field must equal the JSON:
 - Foxglove's npm libraries (@mcap/core indexed reader, @foxglove/rosmsg,
   @foxglove/rosmsg2-serialization), through tests/interop/foxglove/check_bag.mjs.
 
-The fixture writer is built with cargo (`cargo run -p hcas_bag --example bag_fixture`)
-unless HCAS_BAG_FIXTURE names a prebuilt binary.
+The fixture writer is the example `bag_fixture` that `cargo test --workspace` builds
+(conftest.py), unless HCAS_BAG_FIXTURE names another binary.
 """
 
-import dataclasses
 import json
-import os
 import shutil
 import subprocess
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-ROOT = Path(__file__).resolve().parents[2]
+from support import ROOT, differences, plain
+
 FOXGLOVE = Path(__file__).parent / "foxglove"
-
-
-@pytest.fixture(scope="module")
-def fixture_bag(tmp_path_factory):
-    """(bag path, expected JSON) written by the Rust fixture writer."""
-    out = tmp_path_factory.mktemp("bag")
-    bag, expected = out / "fixture.mcap", out / "fixture.json"
-    prebuilt = os.environ.get("HCAS_BAG_FIXTURE")
-    if prebuilt:
-        cmd = [prebuilt]
-    else:
-        cmd = ["cargo", "run", "--quiet", "-p", "hcas_bag", "--example", "bag_fixture", "--"]
-    try:
-        result = subprocess.run(
-            [*cmd, str(bag), str(expected)], cwd=ROOT, capture_output=True, text=True, timeout=1800
-        )
-    except subprocess.TimeoutExpired as e:
-        pytest.fail(f"{' '.join(cmd)} did not finish in {e.timeout} s:\n{e.stderr}")
-    assert result.returncode == 0, f"{' '.join(cmd)} failed:\n{result.stderr}"
-    return bag, json.loads(expected.read_text())
-
-
-def plain(value):
-    """A decoded message (any reader's classes, numpy arrays, bytes) as JSON-like data."""
-    if isinstance(value, (bytes, bytearray, memoryview)):
-        return list(bytes(value))
-    if isinstance(value, np.ndarray):
-        return [plain(v) for v in value.tolist()]
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    if dataclasses.is_dataclass(value):
-        # rosbags' classes list the .msg constants (UPPER_CASE) and __msgtype__ as fields
-        # too; ROS 2 field names are lower case.
-        return {
-            f.name: plain(getattr(value, f.name))
-            for f in dataclasses.fields(value)
-            if f.name == f.name.lower() and not f.name.startswith("__")
-        }
-    slots = getattr(type(value), "__slots__", None)
-    if slots:
-        return {name: plain(getattr(value, name)) for name in slots}
-    raise TypeError(f"cannot compare a {type(value).__name__}")
-
-
-def differences(actual, expected, path):
-    """'path: actual != expected' for every leaf that differs (exact comparison)."""
-    if isinstance(expected, dict):
-        if not isinstance(actual, dict):
-            return [f"{path}: {actual!r} is not a message"]
-        out = []
-        for key in sorted(set(expected) | set(actual)):
-            if key not in expected:
-                out.append(f"{path}.{key}: decoded but not published")
-            elif key not in actual:
-                out.append(f"{path}.{key}: missing")
-            else:
-                out += differences(actual[key], expected[key], f"{path}.{key}")
-        return out
-    if isinstance(expected, list):
-        if not isinstance(actual, list) or len(actual) != len(expected):
-            return [f"{path}: {actual!r} != {expected!r}"]
-        return [d for i, (a, e) in enumerate(zip(actual, expected)) for d in differences(a, e, f"{path}[{i}]")]
-    if type(expected) is bool and type(actual) is not bool:
-        return [f"{path}: {actual!r} is not a bool"]
-    return [] if actual == expected else [f"{path}: {actual!r} != {expected!r}"]
 
 
 def by_key(expected):
@@ -189,13 +118,8 @@ def test_foxglove_npm_libraries_decode_every_message(fixture_bag):
     bag, _ = fixture_bag
     if shutil.which("node") is None:
         pytest.skip("node is not installed: the Foxglove npm check needs Node.js >= 20 and npm")
-    if not (FOXGLOVE / "node_modules").is_dir():
-        npm = shutil.which("npm")
-        assert npm, "node is installed but npm is not: cannot install tests/interop/foxglove"
-        result = subprocess.run(
-            [npm, "ci", "--no-audit", "--no-fund"], cwd=FOXGLOVE, capture_output=True, text=True, timeout=600
-        )
-        assert result.returncode == 0, f"npm ci failed:\n{result.stdout}\n{result.stderr}"
+    # tests/interop/setup.sh installs them (the tests run without network access).
+    assert (FOXGLOVE / "node_modules").is_dir(), "tests/interop/foxglove is not installed: run tests/interop/setup.sh"
     expected_json = bag.with_suffix(".json")
     result = subprocess.run(
         ["node", "check_bag.mjs", str(bag), str(expected_json)],

@@ -378,7 +378,8 @@ impl Launch {
         Some((self.nodes.remove(i).0, status))
     }
 
-    /// SIGINT to every node still running, SIGKILL after 5 s.
+    /// SIGINT to every node still running, SIGKILL after 5 s; returns once every node
+    /// has exited.
     pub async fn stop(&mut self) {
         interrupt(&self.sim);
         for (_, c) in &self.nodes {
@@ -394,9 +395,10 @@ impl Launch {
             .await
             .is_err()
         {
-            let _ = self.sim.start_kill();
+            tracing::warn!("nodes still running 5 s after SIGINT: killing them");
+            let _ = self.sim.kill().await;
             for (_, c) in self.nodes.iter_mut() {
-                let _ = c.start_kill();
+                let _ = c.kill().await;
             }
         }
     }

@@ -14,12 +14,12 @@
 //!   gives the publisher's CDR byte for byte (plain CDR, little endian).
 //! - **Times**: log time = when the recorder received it (wall clock, ns), publish
 //!   time = the DDS source timestamp (the receive time when the writer sent none).
-//! - **Start** (the startup race): every topic but the `last` one (`/world/truth`) is
-//!   subscribed first; once each has a matched publisher (every node is up) and
-//!   [`SETTLE`] more has passed, the recorder subscribes `/world/truth`. With
-//!   `stepping.wait_for_recorder` the simulator waits for that subscriber before
-//!   step 0, so the bag starts at step 0. A topic with no publisher after
-//!   `wait_timeout` is reported and recording starts anyway.
+//! - **Start** (the startup race): every topic is subscribed first; once each has a
+//!   matched publisher (every node is up) and [`SETTLE`] more has passed (the writers
+//!   match the readers too), the recorder subscribes the `handshake` topic
+//!   ([`topics::RECORDING`]). With `stepping.wait_for_recorder` the simulator waits
+//!   for that subscriber before step 0, so the bag starts at step 0. A topic with no
+//!   publisher after `wait_timeout` is reported and recording starts anyway.
 //! - **Flushing**: [`hcas_bag::BagWriter::flush_if_due`] every 250 ms, so a chunk
 //!   reaches the file at least once a second: a recorder killed with SIGKILL loses
 //!   at most the last second ([`hcas_bag::Bag::recover`] reads the rest).
@@ -165,23 +165,25 @@ pub struct RecorderConfig {
     /// Written first as the `hcas_run` metadata record.
     pub run_info: Option<RunInfo>,
     pub topics: Vec<RecordTopic>,
-    /// Subscribed only once every other topic has a publisher (`/world/truth`).
-    pub last: Option<String>,
+    /// Subscribed (as `std_msgs/Header`; nothing is published on it) once every
+    /// recorded topic has a publisher: the simulator's start signal
+    /// ([`topics::RECORDING`]).
+    pub handshake: Option<String>,
     pub domain_id: Option<u16>,
     pub network: Network,
-    /// Longest wait for the other topics' publishers before subscribing `last`.
+    /// Longest wait for the topics' publishers before subscribing `handshake`.
     pub wait_timeout: Duration,
     pub options: BagOptions,
 }
 
 impl RecorderConfig {
-    /// The recorder of a run of the fleet `uav_ids`: every topic, `/world/truth` last.
+    /// The recorder of a run of the fleet `uav_ids`: every topic, then the handshake.
     pub fn fleet(target: BagTarget, run_info: RunInfo, uav_ids: &[u32]) -> Self {
         Self {
             target,
             run_info: Some(run_info),
             topics: fleet_topics(uav_ids),
-            last: Some(topics::WORLD_TRUTH.to_string()),
+            handshake: Some(topics::RECORDING.to_string()),
             domain_id: None,
             network: Network::Loopback,
             wait_timeout: Duration::from_secs(60),
@@ -349,7 +351,7 @@ impl Recorder {
         &self.path
     }
 
-    /// Waits until every topic is subscribed (the last one included). An error if the
+    /// Waits until every topic and the handshake are subscribed. An error if the
     /// recorder stopped first.
     pub async fn ready(&mut self) -> Result<()> {
         self.ready.wait_for(|r| *r).await.map(|_| ()).map_err(|_| {
@@ -403,12 +405,7 @@ async fn record(
     let (tx, mut rx) = mpsc::unbounded_channel::<Received>();
     let mut subs: Vec<(usize, Box<dyn AnySubscription>)> = Vec::new();
     let mut tasks = Vec::new();
-    let mut last_index = None;
     for (i, t) in cfg.topics.iter().enumerate() {
-        if cfg.last.as_deref() == Some(t.topic.as_str()) {
-            last_index = Some(i);
-            continue;
-        }
         let s = with_type(
             t.type_name,
             Subscribe {
@@ -426,8 +423,9 @@ async fn record(
         Ok(())
     };
     let stopped = 'run: {
-        if let Some(li) = last_index {
-            // Every other topic has a publisher (every node is up), then the last one.
+        let mut _handshake = None;
+        if let Some(handshake) = &cfg.handshake {
+            // Every topic has a publisher (every node is up), then the handshake.
             {
                 let all = futures::future::join_all(
                     subs.iter().map(|(_, s)| s.wait_publisher(node.node())),
@@ -467,17 +465,10 @@ async fn record(
                     _ = &mut settle => break,
                 }
             }
-            let t = &cfg.topics[li];
-            let s = with_type(
-                t.type_name,
-                Subscribe {
-                    node: &mut node,
-                    topic: &t.topic,
-                },
-            )
-            .expect("probed")?;
-            tasks.push(s.forward(li, tx.clone()));
-            subs.push((li, s));
+            _handshake = Some(
+                node.subscription::<hcas_msgs::std_msgs::msg::Header>(handshake, 1)
+                    .with_context(|| format!("recorder: subscribe to {handshake}"))?,
+            );
         }
         let _ = ready.send(true);
         loop {

@@ -25,7 +25,8 @@ use tokio::time::Instant as TokioInstant;
 use crate::params::SimNodeParams;
 use crate::summary::RunSummary;
 use crate::topics::{
-    uav_topic, CMD, DEPTH, DETECTIONS, REFERENCE_PATH, STATE, VIZ, VIZ_DEPTH, WORLD_TRUTH,
+    uav_topic, CMD, DEPTH, DETECTIONS, RECORDING, REFERENCE_PATH, STATE, VIZ, VIZ_DEPTH,
+    WORLD_TRUTH,
 };
 use crate::viz::{fleet_markers, reference_marker, UavView};
 
@@ -91,19 +92,23 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             _ = shutdown.wait() => return finish(node, io).await,
         }
     }
-    // A recorder subscribes /world/truth last, once it hears every other topic: step 0
-    // then reaches it too (`stepping.wait_for_recorder`, set by `hcas launch`).
-    if p.stepping.wait_for_recorder {
+    // A recorder subscribes the handshake topic once it hears every topic: step 0 then
+    // reaches it too (`stepping.wait_for_recorder`, set by `hcas launch`).
+    let _handshake = if p.stepping.wait_for_recorder {
+        let handshake = node.publisher::<hcas_msgs::std_msgs::msg::Header>(RECORDING, 1)?;
         ros_info!(
             log,
             "waiting for a recorder ({} subscriber)",
-            truth_pub.topic()
+            handshake.topic()
         );
         tokio::select! {
-            _ = node.wait_for_subscribers(&truth_pub, 1) => {}
+            _ = node.wait_for_subscribers(&handshake, 1) => {}
             _ = shutdown.wait() => return finish(node, io).await,
         }
-    }
+        Some(handshake)
+    } else {
+        None
+    };
     ros_info!(
         log,
         "{} UAVs, {} steps, seed {}, {} sensing, {}",

@@ -29,6 +29,12 @@ pub const FLEET_INTENT: &str = "/fleet/intent";
 pub const WORLD_TRUTH: &str = "/world/truth";
 /// `sensing_sim` → `visualization_msgs/MarkerArray` for rviz2 and Foxglove.
 pub const VIZ: &str = "/viz";
+/// The recorder's start handshake (`std_msgs/Header`, nothing is ever published):
+/// `hcas launch`'s recorder subscribes it once it hears every recorded topic, and with
+/// `stepping.wait_for_recorder` the simulator waits for that subscriber before step 0,
+/// so the bag starts at step 0. A dedicated topic, so that another subscriber (an
+/// rclpy tool, rviz2) cannot be taken for the recorder.
+pub const RECORDING: &str = "/hcas/recording";
 
 /// Depth of the per-UAV topics and `/world/truth`.
 pub const DEPTH: usize = 10;

@@ -171,7 +171,7 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
         target: BagTarget::File(out.clone()),
         run_info: None,
         topics,
-        last: None,
+        handshake: None,
         domain_id: Some(72),
         network: Network::Loopback,
         wait_timeout: Duration::from_secs(10),

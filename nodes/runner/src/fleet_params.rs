@@ -58,10 +58,10 @@ pub struct SteppingParams {
     pub timeout_s: f64,
     /// Realtime: the arbiter's deadline after `state` of step k [s].
     pub deadline_s: f64,
-    /// `stepping.wait_for_recorder`: `sensing_sim` starts step 0 only once its
-    /// `/world/truth` publisher has a subscriber, the recorder (`hcas launch` sets it
-    /// when it records: its recorder subscribes `/world/truth` last, once it hears every
-    /// other topic, so no step is missed). Other nodes ignore it.
+    /// `stepping.wait_for_recorder`: `sensing_sim` starts step 0 only once the
+    /// recorder's handshake topic `/hcas/recording` has a subscriber (`hcas launch`
+    /// sets it when it records: its recorder subscribes the handshake once it hears
+    /// every topic, so no step is missed). Other nodes ignore it.
     pub wait_for_recorder: bool,
 }
 
