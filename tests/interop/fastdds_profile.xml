@@ -4,11 +4,14 @@
      - a 0.2 s heartbeat instead of 3 s, so a RustDDS reader matched before an rclpy
        writer has published gets the first samples at once, not ~3 s late;
      - 4 MiB socket buffers, so messages of a few hundred kB (the largest hcas message,
-       /viz, is about 134 kB on the paper scenario) are not lost. -->
+       /viz, is about 134 kB on the paper scenario) are not lost;
+     - participant id 120, so rclpy's ports (7400 + 250·domain + 10 + 2·id …) are never
+       among those the 27 RustDDS participants of a launch take (ids from 0 up). -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
     <participant profile_name="hcas_interop_participant" is_default_profile="true">
       <rtps>
+        <participantID>120</participantID>
         <sendSocketBufferSize>4194304</sendSocketBufferSize>
         <listenSocketBufferSize>4194304</listenSocketBufferSize>
       </rtps>

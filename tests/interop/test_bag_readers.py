@@ -135,6 +135,37 @@ def test_foxglove_npm_libraries_decode_every_message(fixture_bag):
 SAMPLE = ROOT / "bags" / "paper-sample.mcap"
 
 
+def test_foxglove_npm_libraries_decode_the_sample_launch_bag(tmp_path):
+    """The committed sample (a lockstep `hcas launch`) through Foxglove's readers: every
+    message equals what mcap-ros2-support decodes (written as check_bag.mjs's JSON)."""
+    if shutil.which("node") is None:
+        pytest.skip("node is not installed: the Foxglove npm check needs Node.js >= 20 and npm")
+    assert (FOXGLOVE / "node_modules").is_dir(), "tests/interop/foxglove is not installed: run tests/interop/setup.sh"
+    messages = []
+    with open(SAMPLE, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            messages.append(
+                {
+                    "topic": channel.topic,
+                    "type": schema.name,
+                    # Strings: wall-clock ns exceed what a JSON number carries into JS.
+                    "log_time_ns": str(message.log_time),
+                    "publish_time_ns": str(message.publish_time),
+                    "value": plain(decoded),
+                }
+            )
+    expected_json = tmp_path / "sample.json"
+    expected_json.write_text(json.dumps({"metadata": metadata, "messages": messages}))
+    result = subprocess.run(
+        ["node", "check_bag.mjs", str(SAMPLE), str(expected_json)],
+        cwd=FOXGLOVE, capture_output=True, text=True, timeout=300,
+    )
+    assert result.returncode == 0, f"check_bag.mjs:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}"
+    assert f"{len(messages)} messages" in result.stdout or "messages on" in result.stdout, result.stdout
+
+
 def test_sample_bag_decodes_fully_and_both_readers_agree():
     """The committed sample (a lockstep `hcas launch` of the paper scenario): every
     message decodes with mcap-ros2-support and with rosbags (types from the bag's own

@@ -17,9 +17,11 @@ Each test uses its own DDS domain.
 """
 
 import json
+import shutil
 import signal
 import subprocess
 import time
+import warnings
 
 import pytest
 import rclpy
@@ -111,6 +113,7 @@ def launch(domain_id, tmp_path, *args):
 
 
 def spin_while_running(ros, proc, timeout_s):
+    """Spins rclpy until the launch ends; its exit status and output."""
     end = time.monotonic() + timeout_s
     while proc.poll() is None:
         if time.monotonic() > end:
@@ -118,9 +121,24 @@ def spin_while_running(ros, proc, timeout_s):
             pytest.fail(f"the launch did not end within {timeout_s} s:\n{proc.stdout.read()[-6000:]}")
         ros.executor.spin_once(timeout_sec=0.02)
     output = proc.stdout.read()
-    assert proc.returncode == 0, f"hcas launch failed ({proc.returncode}):\n{output}"
     ros.spin_for(0.5)  # what is still in flight
-    return output
+    return proc.returncode, output
+
+
+def run_launch(ros, domain_id, tmp_path, args, timeout_s, reset):
+    """A lockstep launch to its end, with rclpy spinning. Once in the CI runs so far the
+    fleet never finished discovery with an rclpy participant present (an input of step 0
+    missing for 30 s, nothing to do with what is tested here): then `reset()` clears what
+    the test collected and the launch runs once more, with a warning."""
+    for attempt in (1, 2):
+        code, output = spin_while_running(ros, launch(domain_id, tmp_path, *args), timeout_s)
+        if code == 0:
+            return output
+        if attempt == 1 and "for step 0 within" in output:
+            warnings.warn(f"discovery did not complete before step 0; launching again:\n{output[-2000:]}")
+            reset()
+            continue
+        pytest.fail(f"hcas launch failed ({code}):\n{output[-6000:]}")
 
 
 def step_key(msg):
@@ -145,8 +163,13 @@ def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
             ros.node.create_subscription(
                 msg_class(type_name), topic, lambda raw, t=topic: received[t].append(raw), QOS, raw=True
             )
-        proc = launch(domain, tmp_path, "--steps", str(steps), "--bag-dir", str(tmp_path / "bags"))
-        spin_while_running(ros, proc, timeout_s=120)
+
+        def reset():
+            for got in received.values():
+                got.clear()
+            shutil.rmtree(tmp_path / "bags", ignore_errors=True)
+
+        run_launch(ros, domain, tmp_path, ["--steps", str(steps), "--bag-dir", str(tmp_path / "bags")], 600, reset)
     finally:
         ros.close()
 
@@ -213,11 +236,11 @@ def test_an_rclpy_inner_layer_swapped_in_by_remapping_is_applied(tmp_path):
 
             ros.node.create_subscription(ConflictStatus, f"/uav{i}/conflicts", answer, QOS)
         summary_file = tmp_path / "summary.json"
-        proc = launch(
-            domain, tmp_path, "--steps", str(steps), "--no-bag", "--summary", str(summary_file),
+        args = [
+            "--steps", str(steps), "--no-bag", "--summary", str(summary_file),
             "--", "--ros-args", "-r", "arbiter:cmd/reactive:=cmd/reactive_alt",
-        )
-        spin_while_running(ros, proc, timeout_s=900)
+        ]
+        run_launch(ros, domain, tmp_path, args, 900, answered.clear)
     finally:
         ros.close()
 

@@ -7,7 +7,8 @@
 //   node check_bag.mjs BAG.mcap EXPECTED.json
 //
 // Exit status 0 when every message, topic, type and time matches; 1 with the
-// differences otherwise.
+// differences otherwise. In EXPECTED.json, log_time_ns and publish_time_ns are numbers
+// or decimal strings.
 import { open } from "node:fs/promises";
 import { readFileSync } from "node:fs";
 
@@ -103,6 +104,8 @@ for (const [id, channel] of reader.channelsById) {
   decoders.set(id, { channel, schema, reader: new MessageReader(parseMessageDefinition(text, { ros2: true })) });
 }
 
+// Times may be JSON strings: wall-clock nanoseconds exceed 2^53, which a JSON number
+// cannot carry exactly into JavaScript.
 const want = new Map(expected.messages.map((m) => [`${m.topic}@${m.log_time_ns}`, m]));
 let last = -1n;
 let matched = 0;
@@ -119,7 +122,7 @@ for await (const message of reader.readMessages()) {
   }
   want.delete(key);
   if (d.schema.name !== w.type) fail(`${key}: schema ${d.schema.name}, expected ${w.type}`);
-  if (Number(message.publishTime) !== w.publish_time_ns) fail(`${key}: publish time ${message.publishTime}, expected ${w.publish_time_ns}`);
+  if (String(message.publishTime) !== String(w.publish_time_ns)) fail(`${key}: publish time ${message.publishTime}, expected ${w.publish_time_ns}`);
   const out = [];
   diff(plain(d.reader.readMessage(message.data)), w.value, key, out);
   out.forEach(fail);
