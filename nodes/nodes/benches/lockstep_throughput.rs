@@ -64,25 +64,21 @@ fn main() {
     let mut dds = Vec::new();
     let mut startup = Vec::new();
     for r in 0..runs {
+        let program = NodeProgram::Binaries {
+            dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
+                .parent()
+                .unwrap()
+                .to_path_buf(),
+        };
         let lc = LaunchConfig {
-            program: NodeProgram::Binaries {
-                dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
-                    .parent()
-                    .unwrap()
-                    .to_path_buf(),
-            },
-            scenario_file: scenario_file.clone(),
-            params_files: vec![params_file.clone()],
-            overrides: vec![],
-            seed: None,
             steps: Some(steps),
-            sensing: None,
-            ros_args: vec![],
-            skip: vec![],
-            network: false,
             domain_id: Some(60 + r as u16),
-            log_level: "warn".into(),
-            work_dir: std::env::temp_dir().join(format!("hcas-bench-{}-{r}", std::process::id())),
+            ..LaunchConfig::new(
+                program,
+                scenario_file.clone(),
+                vec![params_file.clone()],
+                std::env::temp_dir().join(format!("hcas-bench-{}-{r}", std::process::id())),
+            )
         };
         let t = Instant::now();
         let summary = rt

@@ -81,6 +81,34 @@ pub struct LaunchConfig {
     pub work_dir: PathBuf,
 }
 
+impl LaunchConfig {
+    /// A launch of `scenario_file` with `params_files` and nothing else set: the
+    /// scenario's seed, steps and sensing, no overrides or extra ROS arguments, every
+    /// node started, loopback only, the inherited `ROS_DOMAIN_ID`, log level `warn`.
+    pub fn new(
+        program: NodeProgram,
+        scenario_file: PathBuf,
+        params_files: Vec<PathBuf>,
+        work_dir: PathBuf,
+    ) -> Self {
+        Self {
+            program,
+            scenario_file,
+            params_files,
+            overrides: vec![],
+            seed: None,
+            steps: None,
+            sensing: None,
+            ros_args: vec![],
+            skip: vec![],
+            network: false,
+            domain_id: None,
+            log_level: "warn".into(),
+            work_dir,
+        }
+    }
+}
+
 /// A launched fleet.
 pub struct Launch {
     pub sim: Child,

@@ -31,25 +31,21 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn config(domain: u16, steps: u64, work: &Path) -> LaunchConfig {
+    let program = NodeProgram::Binaries {
+        dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
+            .parent()
+            .unwrap()
+            .to_path_buf(),
+    };
     LaunchConfig {
-        program: NodeProgram::Binaries {
-            dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
-                .parent()
-                .unwrap()
-                .to_path_buf(),
-        },
-        scenario_file: repo("params/scenarios/paper.yaml"),
-        params_files: vec![repo("params/paper.yaml")],
-        overrides: vec![],
-        seed: None,
         steps: Some(steps),
-        sensing: None,
-        ros_args: vec![],
-        skip: vec![],
-        network: false,
         domain_id: Some(domain),
-        log_level: "warn".into(),
-        work_dir: work.to_path_buf(),
+        ..LaunchConfig::new(
+            program,
+            repo("params/scenarios/paper.yaml"),
+            vec![repo("params/paper.yaml")],
+            work.to_path_buf(),
+        )
     }
 }
 

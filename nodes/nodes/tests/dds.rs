@@ -37,19 +37,14 @@ fn binaries() -> NodeProgram {
 
 fn config(scenario: &str, domain: u16, steps: u64, name: &str) -> LaunchConfig {
     LaunchConfig {
-        program: binaries(),
-        scenario_file: repo(scenario),
-        params_files: vec![repo("params/paper.yaml")],
-        overrides: vec![],
-        seed: None,
         steps: Some(steps),
-        sensing: None,
-        ros_args: vec![],
-        skip: vec![],
-        network: false,
         domain_id: Some(domain),
-        log_level: "warn".into(),
-        work_dir: std::env::temp_dir().join(format!("hcas-test-{name}-{}", std::process::id())),
+        ..LaunchConfig::new(
+            binaries(),
+            repo(scenario),
+            vec![repo("params/paper.yaml")],
+            std::env::temp_dir().join(format!("hcas-test-{name}-{}", std::process::id())),
+        )
     }
 }
 
