@@ -15,6 +15,8 @@
     uav:
       speed_m_s: 19.0                  # V, constant cruise speed [m/s]
       max_heading_rate_rad_s: 0.6      # ω_max, |u| bound [rad/s]
+    perception:                        # what the layers act on from the sensor (choice)
+      coast_time_s: 1.0                # a missed object is kept this long, coasted at its last velocity [s]
     regions:
       radius_safe_m: 30.0              # R_s: d ≤ R_s is a collision [m]
       radius_inner_m: 55.0             # R_i: Ω_i = (R_s, R_i] → reactive_guard [m]
@@ -40,12 +42,12 @@
     path_planner:                      # outer layer: sub-targets + cubic B-spline replanning (all choices; see nodes/path_planner/src/replan.rs)
       path_margin_m: 5.0               # blocking: an obstacle's surface within R_s + this of the path ahead [m]
       check_length_m: 200.0            # reference path ahead checked for blocking (> R_d + radius) [m]
-      clearance_margin_m: 10.0         # a replanned spline keeps surface distance ≥ R_s + this (> path_margin_m) [m]
-      subtarget_standoff_m: 5.0        # sub-target circle radius beyond R_s + clearance margin (+ obstacle radius) [m]
+      clearance_margin_m: 6.0         # a replanned spline keeps surface distance ≥ R_s + this (> path_margin_m) [m]
+      subtarget_standoff_m: 1.0        # sub-target circle radius beyond R_s + clearance margin (+ obstacle radius) [m]
       min_subtarget_lead_m: 30.0       # sub-targets less than this ahead of the UAV (station along the path) are dropped [m]
       min_subtarget_gap_m: 20.0        # a sub-target closer than this to the previous waypoint is dropped [m]
-      departure_distance_m: 60.0       # the detour leaves the path this far before the first sub-target circle [m]
-      rejoin_distance_m: 60.0          # original-path arc from the far end of the last sub-target circle to the rejoin point [m]
+      departure_distance_m: 100.0       # the detour leaves the path this far before the first sub-target circle [m]
+      rejoin_distance_m: 100.0          # original-path arc from the far end of the last sub-target circle to the rejoin point [m]
       standoff_step_m: 10.0            # standoff added per attempt [m]
       stretch_step_m: 40.0             # per attempt: departure this much earlier, rejoin this much later [m]
       standoff_attempts: 3             # standoffs tried per side
@@ -61,10 +63,13 @@
       scp_iterations: 1                # most SCP iterations (QPs) per step: 1, the shifted plan is already close
       scp_tolerance_rad_s: 0.01        # SCP stops once no input moves more than this [rad/s]
       warning_time_s: 3.0              # τ_w: objects that cannot conflict within τ_w get no half-plane [s] (≤ N·T)
-      separation_margin_m: 5.0         # half-planes keep R_s + margin (+ obstacle radius) [m]
+      separation_margin_m: 20.0         # neighbour half-planes keep R_s + this between centres [m]
+      static_separation_margin_m: 20.0  # static-obstacle half-planes keep R_s + this from the surface [m]
+      dynamic_separation_margin_m: 20.0   # dynamic-obstacle half-planes keep R_s + this from the surface (predictions are uncertain) [m]
       neighbour_normal_rotation_rad: 0.349   # 20° CCW tilt of neighbour half-planes: head-on pairs both turn right [rad]
       neighbour_give_way_rotation_max_rad: 1.309  # up to 75° for a converging neighbour ahead-right: pass behind it [rad]
-      obstacle_normal_rotation_rad: 0.349    # the same 20° for obstacles: one deterministic side [rad]
+      obstacle_normal_rotation_rad: 0.349    # the same 20° for dynamic obstacles: one deterministic side [rad]
+      static_normal_rotation_rad: 0.349      # 20° for buildings, towards the side passed on (right if dead centre): a detour's side is kept [rad]
       max_neighbours: 4                # neighbour half-plane slots per step (the closest get them)
       max_obstacles: 3                 # obstacle half-plane slots per step
       position_weight_per_m2: 1.0      # q_p on |p − r|² [1/m²]
@@ -94,6 +99,6 @@
     reactive_guard:                    # geometric reactive law, inner layer (choices)
       gain_per_s: 2.0                  # k_ψ: saturates at ω_max unless near tangency (0.76 = ω_max/(π/4) never saturates; measured worse) [1/s]
       head_on_tolerance_rad: 0.02      # |θ| below this is dead ahead: both turn right [rad]
-      lookahead_s: 3.0                 # candidates held this long when several threats compete [s]
-      switch_margin_m: 1.0             # another candidate must beat the law's by this [m]
-      score_single_threat: true        # score the candidates (law, mirror, ±ω_max) against a single threat too
+      lookahead_s: 5.0                 # candidate manoeuvres are scored against every known object this far ahead [s]
+      hold_step_s: 0.5                 # candidates turn at ±ω_max or ±ω_max/2 for multiples of this, then fly straight [s]
+      safe_margin_m: 10.0              # a candidate keeping R_s + this from everything is safe; the law's is kept while safe [m]

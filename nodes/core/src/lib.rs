@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod object;
 pub mod params;
 pub mod path;
+pub mod perception;
 pub mod regions;
 pub mod scenario;
 

@@ -11,7 +11,7 @@ use hcas_core::intent::Intent;
 use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::RegionParams;
-use hcas_core::{Layer, ObjectSnapshot};
+use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
 use nalgebra::{Rotation2, Vector2};
 use path_planner::plos::{self, PlosParams};
 
@@ -221,6 +221,10 @@ pub struct DmpcController {
     vehicle: VehicleParams,
     /// R_s + margin [m]: centre distance kept from a neighbour.
     separation_m: f64,
+    /// R_s + the static / dynamic margin [m]: surface distance kept from a sensed
+    /// static / dynamic obstacle.
+    static_separation_m: f64,
+    dynamic_separation_m: f64,
     /// PLOS with its roll-out stretched to N steps: the warm start without a plan.
     tracking: PlosParams,
     layout: Layout,
@@ -302,6 +306,8 @@ impl DmpcController {
             params,
             vehicle,
             separation_m: regions.radius_safe_m + params.separation_margin_m,
+            static_separation_m: regions.radius_safe_m + params.static_separation_margin_m,
+            dynamic_separation_m: regions.radius_safe_m + params.dynamic_separation_margin_m,
             tracking,
             layout,
             solver,
@@ -502,7 +508,14 @@ impl DmpcController {
                     .all(|v| v.is_finite())
                     && o.radius_m.is_finite()
             })
-            .map(|o| Track::obstacle(o, t, self.separation_m, n));
+            .map(|o| {
+                let separation_m = if o.kind == ObjectKind::Static {
+                    self.static_separation_m
+                } else {
+                    self.dynamic_separation_m
+                };
+                Track::obstacle(o, t, separation_m, n)
+            });
         neighbours.chain(obstacles).collect()
     }
 
@@ -620,7 +633,7 @@ impl DmpcController {
                     neighbours += 1;
                     neighbours - 1
                 }
-                Class::Obstacle if obstacles < params.max_obstacles => {
+                Class::Obstacle { .. } if obstacles < params.max_obstacles => {
                     obstacles += 1;
                     params.max_neighbours + obstacles - 1
                 }
@@ -681,6 +694,22 @@ impl DmpcController {
     }
 }
 
+/// The velocity of `track`'s centre over the step into horizon step j [m/s] (over
+/// the first step for j = 1).
+fn centre_velocity(track: &Track, j: usize, period_s: f64) -> Vector2<f64> {
+    let c = &track.centres;
+    if j >= 2 {
+        (c[j - 1] - c[j - 2]) / period_s
+    } else {
+        (c[1] - c[0]) / period_s
+    }
+}
+
+/// A nominal whose relative motion passes an obstacle's centre closer than this
+/// [m] heads for it: the obstacle's half-plane is tilted to the right, as a
+/// neighbour's.
+const DEAD_CENTRE_M: f64 = 1.0;
+
 /// The half-plane n·(p − c_j) ≥ d of `track` at horizon step j, for the own
 /// nominal state `own` (`offset` = p̄_j − c_j): its unit normal and the nominal
 /// margin n·(p̄_j − c_j) − d (the row's right-hand side).
@@ -708,16 +737,26 @@ fn half_plane(
         Vector2::new(own.heading.sin(), -own.heading.cos())
     };
     let rotation = match track.class {
-        Class::Obstacle => params.obstacle_normal_rotation_rad,
+        Class::Obstacle { moving } => {
+            // Tilted towards the side the nominal passes on, relative to the
+            // obstacle's motion (the right when it heads for the centre, within
+            // DEAD_CENTRE_M): once a side is taken it is kept.
+            let size = if moving {
+                params.obstacle_normal_rotation_rad
+            } else {
+                params.static_normal_rotation_rad
+            };
+            let relative = own.velocity(speed_m_s) - centre_velocity(track, j, period_s);
+            let norm = relative.norm();
+            if norm > 1e-9 && relative.perp(&offset) / norm > DEAD_CENTRE_M {
+                -size
+            } else {
+                size
+            }
+        }
         Class::Neighbour => {
             let base = params.neighbour_normal_rotation_rad;
-            let c = &track.centres;
-            let other_velocity = if j >= 2 {
-                c[j - 1] - c[j - 2]
-            } else {
-                c[1] - c[0]
-            } / period_s;
-            let relative = own.velocity(speed_m_s) - other_velocity;
+            let relative = own.velocity(speed_m_s) - centre_velocity(track, j, period_s);
             if relative.dot(&offset) < 0.0 {
                 give_way_rotation(
                     base,

@@ -71,8 +71,9 @@
 //!   [`hcas_core::Intent::position_after`] interpolates for another dt and
 //!   continues at its last planned velocity beyond its plan); an obstacle's
 //!   position at step k plus its velocity × j·T (constant-velocity prediction).
-//! - d: R_s + `separation_margin_m` between UAV centres, plus the radius for an
-//!   obstacle (its distance is the surface distance). Every point of the
+//! - d: R_s + `separation_margin_m` between UAV centres; for an obstacle
+//!   R_s + `static_separation_margin_m` or `dynamic_separation_margin_m` plus its
+//!   radius (its distance is the surface distance). Every point of the
 //!   half-plane lies at least d from c_j whatever the unit normal, so the
 //!   half-plane is a convex inner approximation of the safe region.
 //! - θ: the deterministic symmetry breaker and right-of-way rule, a
@@ -81,11 +82,15 @@
 //!   only to second order, and the linearised problem has no preferred side
 //!   (both UAVs fly on, symmetric to round-off, until late). Tilting the normal
 //!   by θ = `neighbour_normal_rotation_rad` (`obstacle_normal_rotation_rad` for
-//!   obstacles) to the UAV's right of the line of centres makes both UAVs of the
+//!   dynamic obstacles) to the UAV's right of the line of centres makes both UAVs of the
 //!   pair — each rotating its own normal — turn right (the rules of the air) and
-//!   pass left side to left side; a building dead ahead is passed on the right;
-//!   four UAVs converging on one point form a counter-clockwise roundabout.
-//!   The cost: the nominal must keep d/cos θ along the line of centres.
+//!   pass left side to left side; four UAVs converging on one point form a
+//!   counter-clockwise roundabout. A building's normal is tilted by
+//!   `static_normal_rotation_rad` towards the side the nominal passes it on:
+//!   one dead ahead is passed on the right, one a detour already passes on the
+//!   left stays on the left (a fixed right tilt turned UAVs across buildings
+//!   whose detour went left). The cost: the nominal must keep d/cos θ along the
+//!   line of centres.
 //! - Give way: in a crossing the same small tilt lets the UAV that has the other
 //!   on its right turn *left* while the other turns right — both end up on one
 //!   heading, abreast, each blocking the other's way back to its path (measured:

@@ -19,17 +19,30 @@ pub struct DmpcParams {
     /// τ_w: objects whose predicted conflict lies further ahead than this get no
     /// half-plane this step [s] (> 0, ≤ N·T).
     pub warning_time_s: f64,
-    /// Half-planes keep R_s + this margin (+ an obstacle's radius) between
-    /// centres, so the slack that softens them stays outside R_s [m] (≥ 0).
+    /// Neighbour half-planes keep R_s + this margin between centres, so the slack
+    /// that softens them stays outside R_s [m] (≥ 0).
     pub separation_margin_m: f64,
+    /// Static-obstacle half-planes keep R_s + this from the surface [m] (≥ 0; at
+    /// most the path planner's clearance margin, or the DMPC pushes a UAV off a
+    /// detour that keeps clear).
+    pub static_separation_margin_m: f64,
+    /// Dynamic-obstacle half-planes keep R_s + this from the surface [m] (≥ 0):
+    /// larger than the neighbours', a sensed object's constant-velocity
+    /// prediction being less certain than a neighbour's communicated plan.
+    pub dynamic_separation_margin_m: f64,
     /// Counter-clockwise rotation of every neighbour half-plane normal [rad]
     /// (|θ| < π/2): positive makes both UAVs of a head-on pair turn right.
     pub neighbour_normal_rotation_rad: f64,
     /// Most rotation of a neighbour's normal when it converges from ahead on the
     /// right: the UAV gives way, passing behind it [rad] (≥ the base rotation, < π/2).
     pub neighbour_give_way_rotation_max_rad: f64,
-    /// The rotation of obstacle half-plane normals [rad] (|θ| < π/2).
+    /// The rotation of dynamic-obstacle half-plane normals [rad] (|θ| < π/2).
     pub obstacle_normal_rotation_rad: f64,
+    /// The size of the rotation of static-obstacle half-plane normals [rad]
+    /// (|θ| < π/2), towards the side of the building the nominal passes on (the
+    /// right when it heads for the centre): a UAV on a detour keeps the detour's
+    /// side instead of being turned across the building.
+    pub static_normal_rotation_rad: f64,
     /// Neighbour slots of the fixed QP structure: the closest this many
     /// neighbours get half-planes.
     pub max_neighbours: usize,
@@ -75,11 +88,14 @@ impl DmpcParams {
             scp_tolerance_rad_s: p.non_negative("dmpc.scp_tolerance_rad_s", "rad/s")?,
             warning_time_s: p.positive("dmpc.warning_time_s", "s")?,
             separation_margin_m: p.non_negative("dmpc.separation_margin_m", "m")?,
+            static_separation_margin_m: p.non_negative("dmpc.static_separation_margin_m", "m")?,
+            dynamic_separation_margin_m: p.non_negative("dmpc.dynamic_separation_margin_m", "m")?,
             neighbour_normal_rotation_rad: rotation("dmpc.neighbour_normal_rotation_rad")?,
             neighbour_give_way_rotation_max_rad: rotation(
                 "dmpc.neighbour_give_way_rotation_max_rad",
             )?,
             obstacle_normal_rotation_rad: rotation("dmpc.obstacle_normal_rotation_rad")?,
+            static_normal_rotation_rad: rotation("dmpc.static_normal_rotation_rad")?,
             max_neighbours: count("dmpc.max_neighbours", "an integer in [0, 64]", 0, 64)?,
             max_obstacles: count("dmpc.max_obstacles", "an integer in [0, 64]", 0, 64)?,
             position_weight_per_m2: p.positive("dmpc.position_weight_per_m2", "1/m²")?,

@@ -2,14 +2,17 @@
 //! broadcast intents, non-cooperative obstacles at constant velocity.
 
 use hcas_core::intent::Intent;
-use hcas_core::ObjectSnapshot;
+use hcas_core::{ObjectKind, ObjectSnapshot};
 use nalgebra::{Point2, Vector2};
 
 /// Kinds of half-plane, for the separation and the normal rotation they get.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Class {
     Neighbour,
-    Obstacle,
+    /// A sensed obstacle; `moving` for a dynamic one.
+    Obstacle {
+        moving: bool,
+    },
 }
 
 /// One object's predicted centre at horizon steps 1..=N and the centre
@@ -63,7 +66,9 @@ impl Track {
             .map(|j| o.position + v * (j as f64 * period_s))
             .collect();
         Self {
-            class: Class::Obstacle,
+            class: Class::Obstacle {
+                moving: o.kind != ObjectKind::Static,
+            },
             separation_m: separation_m + o.radius_m,
             centres,
         }

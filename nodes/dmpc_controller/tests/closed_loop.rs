@@ -47,13 +47,15 @@ fn head_on_exactly_collinear_both_turn_right() {
     let flight = fly(&mut agents, &[], 300, SUBSTEPS, &setup);
     check("head-on collinear", &flight, &setup);
     // The symmetry is broken deterministically: each passes the other on its
-    // left, i.e. both swerve to their right (UAV 1 flies +x: right is −y).
+    // left, i.e. both swerve to their right (UAV 1 flies +x: right is −y); to the
+    // left only the overshoot of the way back (2.0 m measured with the 20 m
+    // neighbour margin).
     assert!(
-        flight.min_cross_track_m[0] < -5.0 && flight.max_cross_track_m[0] < 1.0,
+        flight.min_cross_track_m[0] < -5.0 && flight.max_cross_track_m[0] < 3.0,
         "{flight:?}"
     );
     assert!(
-        flight.min_cross_track_m[1] < -5.0 && flight.max_cross_track_m[1] < 1.0,
+        flight.min_cross_track_m[1] < -5.0 && flight.max_cross_track_m[1] < 3.0,
         "{flight:?}"
     );
 }

@@ -521,7 +521,8 @@ pub fn replay_node(
             }
         }
         ReplayNode::ConflictDetector => {
-            let stage = DetectorStage::new(uav, up.detector, up.regions, up.vehicle);
+            let mut stage =
+                DetectorStage::new(uav, up.detector, up.regions, up.vehicle, &up.perception);
             let refs = by_step::<msg::ReferencePath>(&bag, &t(topics::REFERENCE_PATH), |m| m.step)?;
             let tracks =
                 by_step::<msg::HeadingRateCommand>(&bag, &t(topics::CMD_TRACK), |m| m.step)?;
@@ -551,8 +552,15 @@ pub fn replay_node(
             }
         }
         ReplayNode::DmpcController => {
-            let mut stage =
-                DmpcStage::new(uav, up.dmpc, up.vehicle, &up.regions, up.plos, up.policy)?;
+            let mut stage = DmpcStage::new(
+                uav,
+                up.dmpc,
+                up.vehicle,
+                &up.regions,
+                up.plos,
+                up.policy,
+                &up.perception,
+            )?;
             let refs = by_step::<msg::ReferencePath>(&bag, &t(topics::REFERENCE_PATH), |m| m.step)?;
             let confs = by_step::<msg::ConflictStatus>(&bag, &t(topics::CONFLICTS), |m| m.step)?;
             let dmpcs = by_step::<msg::HeadingRateCommand>(&bag, &t(topics::CMD_DMPC), |m| m.step)?;
@@ -582,7 +590,8 @@ pub fn replay_node(
             }
         }
         ReplayNode::ReactiveGuard => {
-            let stage = ReactiveStage::new(uav, up.reactive, up.vehicle);
+            let mut stage =
+                ReactiveStage::new(uav, up.reactive, up.vehicle, up.regions, &up.perception);
             let confs = by_step::<msg::ConflictStatus>(&bag, &t(topics::CONFLICTS), |m| m.step)?;
             let reactives =
                 by_step::<msg::HeadingRateCommand>(&bag, &t(topics::CMD_REACTIVE), |m| m.step)?;

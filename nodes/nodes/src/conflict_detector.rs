@@ -28,7 +28,7 @@ pub async fn run(mut node: RosNode<DetectorNodeParams>) -> Result<()> {
     let ref_sub = node.subscription::<msg::ReferencePath>(REFERENCE_PATH, DEPTH)?;
     let intent_sub = node.subscription::<msg::Intent>(FLEET_INTENT, intent_depth(c.fleet.len()))?;
     let out_pub = node.publisher::<msg::ConflictStatus>(CONFLICTS, DEPTH)?;
-    let stage = DetectorStage::new(c.uav_id, p.detector, c.regions, c.vehicle);
+    let mut stage = DetectorStage::new(c.uav_id, p.detector, c.regions, c.vehicle, &p.perception);
     let lockstep = c.stepping.mode == SteppingMode::Lockstep;
     let (mut states, mut dets, mut tracks, mut refs) = (
         Pending::default(),

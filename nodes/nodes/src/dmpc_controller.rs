@@ -29,7 +29,15 @@ pub async fn run(mut node: RosNode<DmpcNodeParams>) -> Result<()> {
     let ref_sub = node.subscription::<msg::ReferencePath>(REFERENCE_PATH, DEPTH)?;
     let intent_sub = node.subscription::<msg::Intent>(FLEET_INTENT, intent_depth(c.fleet.len()))?;
     let out_pub = node.publisher::<msg::HeadingRateCommand>(CMD_DMPC, DEPTH)?;
-    let mut stage = DmpcStage::new(c.uav_id, p.dmpc, c.vehicle, &c.regions, p.plos, p.policy)?;
+    let mut stage = DmpcStage::new(
+        c.uav_id,
+        p.dmpc,
+        c.vehicle,
+        &c.regions,
+        p.plos,
+        p.policy,
+        &p.perception,
+    )?;
     let lockstep = c.stepping.mode == SteppingMode::Lockstep;
     let (mut states, mut dets, mut confs, mut refs) = (
         Pending::default(),

@@ -19,6 +19,7 @@ use dmpc_controller::DmpcParams;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::params::{ParamError, ParamSet};
 use hcas_core::path::ClosedPath;
+use hcas_core::perception::PerceptionParams;
 use hcas_core::regions::RegionParams;
 use hcas_core::scenario::{Scenario, SensingMode};
 use hcas_runner::fleet_params::{policy_from_params, SimParams, SteppingParams};
@@ -136,6 +137,7 @@ impl PlannerNodeParams {
 pub struct DetectorNodeParams {
     pub common: UavCommon,
     pub detector: DetectorParams,
+    pub perception: PerceptionParams,
 }
 
 impl DetectorNodeParams {
@@ -143,6 +145,7 @@ impl DetectorNodeParams {
         Ok(Self {
             common: UavCommon::from_params(p)?,
             detector: DetectorParams::from_params(p)?,
+            perception: PerceptionParams::from_params(p)?,
         })
     }
 }
@@ -153,6 +156,7 @@ pub struct DmpcNodeParams {
     pub dmpc: DmpcParams,
     pub plos: PlosParams,
     pub policy: Policy,
+    pub perception: PerceptionParams,
 }
 
 impl DmpcNodeParams {
@@ -160,6 +164,7 @@ impl DmpcNodeParams {
         Ok(Self {
             common: UavCommon::from_params(p)?,
             dmpc: DmpcParams::from_params(p)?,
+            perception: PerceptionParams::from_params(p)?,
             plos: PlosParams::from_params(p)?,
             policy: policy_from_params(p)?,
         })
@@ -170,6 +175,7 @@ impl DmpcNodeParams {
 pub struct ReactiveNodeParams {
     pub common: UavCommon,
     pub reactive: ReactiveParams,
+    pub perception: PerceptionParams,
 }
 
 impl ReactiveNodeParams {
@@ -177,6 +183,7 @@ impl ReactiveNodeParams {
         Ok(Self {
             common: UavCommon::from_params(p)?,
             reactive: ReactiveParams::from_params(p)?,
+            perception: PerceptionParams::from_params(p)?,
         })
     }
 }

@@ -27,7 +27,7 @@ pub async fn run(mut node: RosNode<ReactiveNodeParams>) -> Result<()> {
     let conf_sub = node.subscription::<msg::ConflictStatus>(CONFLICTS, DEPTH)?;
     let intent_sub = node.subscription::<msg::Intent>(FLEET_INTENT, intent_depth(c.fleet.len()))?;
     let out_pub = node.publisher::<msg::HeadingRateCommand>(CMD_REACTIVE, DEPTH)?;
-    let stage = ReactiveStage::new(c.uav_id, p.reactive, c.vehicle);
+    let mut stage = ReactiveStage::new(c.uav_id, p.reactive, c.vehicle, c.regions, &p.perception);
     let lockstep = c.stepping.mode == SteppingMode::Lockstep;
     let (mut states, mut dets, mut confs) =
         (Pending::default(), Pending::default(), Pending::default());

@@ -809,7 +809,7 @@ mod tests {
     fn params_come_from_paper_yaml_and_are_validated() {
         let p = paper().params;
         assert_eq!(p.path_margin_m, 5.0);
-        assert_eq!(p.clearance_margin_m, 10.0);
+        assert_eq!(p.clearance_margin_m, 6.0);
         assert_eq!(p.check_length_m, 200.0);
         assert_eq!((p.standoff_attempts, p.stretch_attempts), (3, 3));
         let bad = "/**:\n  ros__parameters:\n    path_planner: {clearance_margin_m: 5.0}\n";
@@ -884,7 +884,7 @@ mod tests {
         assert!(d.spline.heading(0.0).abs() < 1e-12);
         // Following the detour: no replanning, the obstacle is remembered even
         // when not sensed.
-        for k in 1..150 {
+        for k in 1..250 {
             let s = d.path.point_at(k as f64 * 1.9);
             state = UavState::new(s.x, s.y, d.path.heading_at(k as f64 * 1.9));
             let up = pl.update(&state, if k % 2 == 0 { &sensed } else { &[] });
@@ -937,7 +937,7 @@ mod tests {
         assert_eq!(up.outcome, Outcome::Replanned);
         let d = pl.detour().unwrap();
         assert_admissible(&pl, d);
-        assert!(d.min_clearance_m >= 40.0);
+        assert!(d.min_clearance_m >= 30.0 + pl.params.clearance_margin_m);
         assert_eq!(d.side, Side::Left, "the right side is crowded");
     }
 

@@ -20,16 +20,25 @@
 //! - `k_ψ` [1/s] turns the desired heading change into a rate; k_ψ ≤ ω_max/(π/4)
 //!   ≈ 0.76 keeps the law unsaturated.
 //!
-//! # More than one threat (a rule of this project; the paper defers to IEEE 8996560)
+//! # Choosing the manoeuvre (a rule of this project; the paper defers to IEEE 8996560)
 //! 1. Threats are the conflicts in Ω_i (or already within R_s), most imminent first
-//!    (earliest predicted minimum distance).
-//! 2. The law is applied to the most imminent threat, giving the preferred command.
-//! 3. Never turn into another threat: with two or more threats, four candidates —
-//!    the preferred command, its mirror (the other turn direction), and ±ω_max — are
-//!    each held for `lookahead_s` and scored by the smallest predicted separation
-//!    from every object in conflict (all regions, neighbours along their intents,
-//!    sensed objects at constant velocity). The preferred command is kept unless
-//!    another candidate scores better by more than `switch_margin_m`.
+//!    (earliest predicted minimum distance). The law applied to the most imminent
+//!    one gives the **preferred** command.
+//! 2. Every known object is checked, not only those in conflict: every neighbour
+//!    along its intent and every sensed object (static, or dynamic at constant
+//!    velocity), so a manoeuvre never turns into a building or a second UAV that
+//!    is not (yet) a conflict.
+//! 3. Candidates: the preferred command held for `lookahead_s`, and turns at
+//!    ±ω_max and ±ω_max/2 held for j·`hold_step_s` (j = 1, 2, … up to
+//!    `lookahead_s`) and then flown straight. Each is scored by its smallest
+//!    predicted surface distance from every object over `lookahead_s` (the
+//!    closed-form closest approach between samples).
+//! 4. A candidate is **safe** when its score is at least R_s + `safe_margin_m`. The
+//!    preferred command is kept while it is safe. Otherwise the safe candidate
+//!    whose first command is closest to the command applied at k−1 wins (ties: the
+//!    shorter turn), so an engagement commits to one side instead of alternating
+//!    left and right as the most imminent threat changes; with no safe candidate,
+//!    the highest score wins (ties again to the one closest to the last command).
 //!
 //! Its answer is `valid = false` when there is no inner threat (nothing to do).
 
@@ -37,7 +46,7 @@ use conflict_detector::geometry::min_distance;
 use conflict_detector::{Conflict, ConflictStatus};
 use hcas_core::intent::Intent;
 use hcas_core::params::{ParamError, ParamSet};
-use hcas_core::regions::Region;
+use hcas_core::regions::{Region, RegionParams};
 use hcas_core::{ObjectKind, ObjectSnapshot, UavState, VehicleParams};
 use nalgebra::{Point2, Vector2};
 use std::f64::consts::FRAC_PI_4;
@@ -49,13 +58,13 @@ pub struct ReactiveParams {
     pub gain_per_s: f64,
     /// |θ| below this is "dead ahead": the right-of-way applies [rad] (≥ 0).
     pub head_on_tolerance_rad: f64,
-    /// How long candidates are held when scoring them [s] (> 0).
+    /// How far ahead candidates are scored [s] (> 0).
     pub lookahead_s: f64,
-    /// Score advantage another candidate needs to replace the law's choice [m] (≥ 0).
-    pub switch_margin_m: f64,
-    /// Whether the candidates are scored with a single threat too (rule 3 for every
-    /// engagement, not only for several threats).
-    pub score_single_threat: bool,
+    /// Turn durations of the candidates are multiples of this [s] (> 0).
+    pub hold_step_s: f64,
+    /// A candidate whose predicted surface distance from every object stays at least
+    /// R_s + this is safe [m] (≥ 0).
+    pub safe_margin_m: f64,
 }
 
 impl ReactiveParams {
@@ -64,8 +73,8 @@ impl ReactiveParams {
             gain_per_s: p.positive("reactive_guard.gain_per_s", "1/s")?,
             head_on_tolerance_rad: p.non_negative("reactive_guard.head_on_tolerance_rad", "rad")?,
             lookahead_s: p.positive("reactive_guard.lookahead_s", "s")?,
-            switch_margin_m: p.non_negative("reactive_guard.switch_margin_m", "m")?,
-            score_single_threat: p.bool("reactive_guard.score_single_threat")?,
+            hold_step_s: p.positive("reactive_guard.hold_step_s", "s")?,
+            safe_margin_m: p.non_negative("reactive_guard.safe_margin_m", "m")?,
         })
     }
 }
@@ -86,8 +95,10 @@ pub struct Threat {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReactiveCommand {
     pub heading_rate_rad_s: f64,
-    /// Own states at k+1, … holding the command over the lookahead.
+    /// Own states at k+1, … of the chosen manoeuvre over the lookahead.
     pub predicted: Vec<UavState>,
+    /// Its inputs [rad/s]; `controls[0]` is `heading_rate_rad_s`.
+    pub controls: Vec<f64>,
     pub valid: bool,
     /// The threat the law was applied to.
     pub primary: Option<u32>,
@@ -117,6 +128,34 @@ pub fn law(
     vehicle.saturate(rho * params.gain_per_s * (0.5 * cos.acos() - FRAC_PI_4))
 }
 
+impl Threat {
+    /// A neighbour along its intent, `samples` positions from step `step` on.
+    fn neighbour(i: &Intent, step: u64, samples: usize) -> Self {
+        Threat {
+            id: i.uav_id,
+            kind: ObjectKind::Uav,
+            radius_m: 0.0,
+            track: (0..samples as u64)
+                .map(|j| i.position_at(step + j))
+                .collect(),
+            velocity: i.velocity_at(step),
+        }
+    }
+
+    /// A sensed object at constant velocity, `samples` positions `period_s` apart.
+    fn object(o: &ObjectSnapshot, samples: usize, period_s: f64) -> Self {
+        Threat {
+            id: o.id,
+            kind: o.kind,
+            radius_m: o.radius_m,
+            track: (0..samples)
+                .map(|j| o.position + o.velocity * (j as f64 * period_s))
+                .collect(),
+            velocity: o.velocity,
+        }
+    }
+}
+
 /// Builds the threats of the conflicts (in their order) from intents and detections.
 pub fn threats(
     step: u64,
@@ -132,61 +171,81 @@ pub fn threats(
             ObjectKind::Uav => intents
                 .iter()
                 .find(|i| i.uav_id == c.object_id)
-                .map(|i| Threat {
-                    id: c.object_id,
-                    kind: c.kind,
-                    radius_m: 0.0,
-                    track: (0..samples as u64)
-                        .map(|j| i.position_at(step + j))
-                        .collect(),
-                    velocity: i.velocity_at(step),
-                }),
+                .map(|i| Threat::neighbour(i, step, samples)),
             _ => detections
                 .iter()
                 .find(|o| o.id == c.object_id)
-                .map(|o| Threat {
-                    id: o.id,
-                    kind: o.kind,
-                    radius_m: o.radius_m,
-                    track: (0..samples)
-                        .map(|j| o.position + o.velocity * (j as f64 * period_s))
-                        .collect(),
-                    velocity: o.velocity,
-                }),
+                .map(|o| Threat::object(o, samples, period_s)),
         })
         .collect()
 }
 
-/// The inner layer's command at step `step`.
+/// The threats of every known object: every neighbour intent and every detection.
+fn everything(
+    step: u64,
+    intents: &[Intent],
+    detections: &[ObjectSnapshot],
+    samples: usize,
+    period_s: f64,
+) -> Vec<Threat> {
+    let neighbours = intents.iter().map(|i| Threat::neighbour(i, step, samples));
+    let objects = detections
+        .iter()
+        .map(|o| Threat::object(o, samples, period_s));
+    neighbours.chain(objects).collect()
+}
+
+/// A candidate manoeuvre: `u` for `turn_steps` steps, then straight (u = 0).
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    u: f64,
+    turn_steps: usize,
+}
+
+impl Candidate {
+    fn controls(self, steps: usize) -> Vec<f64> {
+        (0..steps)
+            .map(|j| if j < self.turn_steps { self.u } else { 0.0 })
+            .collect()
+    }
+}
+
+/// The inner layer's command at step `step` (see the crate doc for the rule).
+/// `intents` are the neighbours' (stamped k−1), `previous_rad_s` the command the UAV
+/// applied at k−1 (none at the start).
+#[allow(clippy::too_many_arguments)]
 pub fn command(
     step: u64,
     own: &UavState,
+    previous_rad_s: Option<f64>,
     status: &ConflictStatus,
     intents: &[Intent],
     detections: &[ObjectSnapshot],
     params: &ReactiveParams,
     vehicle: &VehicleParams,
+    regions: &RegionParams,
 ) -> ReactiveCommand {
-    let samples = ((params.lookahead_s / vehicle.period_s).round() as usize).max(1) + 1;
-    let all = threats(
+    let steps = ((params.lookahead_s / vehicle.period_s).round() as usize).max(1);
+    let samples = steps + 1;
+    let inner_conflicts: Vec<Conflict> = status
+        .conflicts
+        .iter()
+        .filter(|c| matches!(c.region, Region::Inner | Region::Collision))
+        .copied()
+        .collect();
+    let inner = threats(
         step,
-        &status.conflicts,
+        &inner_conflicts,
         intents,
         detections,
         samples,
         vehicle.period_s,
     );
-    let inner: Vec<&Threat> = status
-        .conflicts
-        .iter()
-        .filter(|c| matches!(c.region, Region::Inner | Region::Collision))
-        .filter_map(|c| all.iter().find(|t| t.id == c.object_id))
-        .collect();
-    let hold = |u: f64| vehicle.rollout(own, &vec![u; samples - 1]);
     let Some(primary) = inner.first() else {
         return ReactiveCommand {
             heading_rate_rad_s: 0.0,
-            predicted: hold(0.0),
+            predicted: vehicle.rollout(own, &vec![0.0; steps]),
+            controls: vec![0.0; steps],
             valid: false,
             primary: None,
         };
@@ -199,31 +258,62 @@ pub fn command(
         params,
         vehicle,
     );
-    let mut chosen = preferred;
-    if inner.len() > 1 || params.score_single_threat {
-        let score = |u: f64| {
-            let path: Vec<Point2<f64>> = std::iter::once(own.position())
-                .chain(hold(u).iter().map(|s| s.position()))
-                .collect();
-            all.iter()
-                .map(|t| min_distance(&path, &t.track, t.radius_m, vehicle.period_s).0)
-                .fold(f64::INFINITY, f64::min)
-        };
+    let all = everything(step, intents, detections, samples, vehicle.period_s);
+    let score = |c: Candidate| {
+        let predicted = vehicle.rollout(own, &c.controls(steps));
+        let path: Vec<Point2<f64>> = std::iter::once(own.position())
+            .chain(predicted.iter().map(|s| s.position()))
+            .collect();
+        let d = all
+            .iter()
+            .map(|t| min_distance(&path, &t.track, t.radius_m, vehicle.period_s).0)
+            .fold(f64::INFINITY, f64::min);
+        (d, predicted)
+    };
+    let safe = regions.radius_safe_m + params.safe_margin_m;
+    let law_candidate = Candidate {
+        u: preferred,
+        turn_steps: steps,
+    };
+    let (law_score, law_predicted) = score(law_candidate);
+    let (chosen, predicted) = if law_score >= safe {
+        (law_candidate, law_predicted)
+    } else {
+        let hold = ((params.hold_step_s / vehicle.period_s).round() as usize).max(1);
         let w = vehicle.max_heading_rate_rad_s;
-        let base = score(preferred);
-        let best = [-preferred, w, -w]
-            .into_iter()
-            .map(|u| (score(u), u))
-            .max_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((s, u)) = best {
-            if s > base + params.switch_margin_m {
-                chosen = u;
+        let last = previous_rad_s.unwrap_or(preferred);
+        let mut best = (law_candidate, law_score, law_predicted);
+        let key = |c: &Candidate, d: f64| {
+            // Safe beats unsafe; among safe ones closeness to the last command, then
+            // the shorter turn; among unsafe ones the larger distance.
+            let capped = d.min(safe);
+            (capped, -(c.u - last).abs(), -(c.turn_steps as f64))
+        };
+        for u in [w, -w, 0.5 * w, -0.5 * w] {
+            let mut turn_steps = hold;
+            loop {
+                let c = Candidate {
+                    u,
+                    turn_steps: turn_steps.min(steps),
+                };
+                let (d, p) = score(c);
+                if key(&c, d).partial_cmp(&key(&best.0, best.1))
+                    == Some(std::cmp::Ordering::Greater)
+                {
+                    best = (c, d, p);
+                }
+                if turn_steps >= steps {
+                    break;
+                }
+                turn_steps += hold;
             }
         }
-    }
+        (best.0, best.2)
+    };
     ReactiveCommand {
-        heading_rate_rad_s: chosen,
-        predicted: hold(chosen),
+        heading_rate_rad_s: chosen.u,
+        predicted,
+        controls: chosen.controls(steps),
         valid: true,
         primary: Some(primary.id),
     }
@@ -243,8 +333,15 @@ mod tests {
         gain_per_s: 0.6 / FRAC_PI_4,
         head_on_tolerance_rad: 0.02,
         lookahead_s: 3.0,
-        switch_margin_m: 1.0,
-        score_single_threat: false,
+        hold_step_s: 0.5,
+        safe_margin_m: 10.0,
+    };
+    const REGIONS: RegionParams = RegionParams {
+        radius_safe_m: 30.0,
+        radius_inner_m: 55.0,
+        radius_middle_m: 70.0,
+        radius_outer_m: 80.0,
+        radius_detect_m: 100.0,
     };
 
     fn u(own: UavState, p: Point2<f64>, v: Vector2<f64>, params: &ReactiveParams) -> f64 {
@@ -372,11 +469,13 @@ mod tests {
         let c = command(
             0,
             &UavState::new(0.0, 0.0, 0.0),
+            None,
             &ConflictStatus::default(),
             &[],
             &[],
             &PARAMS,
             &VEHICLE,
+            &REGIONS,
         );
         assert!(!c.valid && c.heading_rate_rad_s == 0.0 && c.primary.is_none());
     }
@@ -395,7 +494,17 @@ mod tests {
             ],
             ..Default::default()
         };
-        let c = command(0, &own, &status, &[], &detections, &PARAMS, &VEHICLE);
+        let c = command(
+            0,
+            &own,
+            None,
+            &status,
+            &[],
+            &detections,
+            &PARAMS,
+            &VEHICLE,
+            &REGIONS,
+        );
         assert!(c.valid && c.primary == Some(1));
         assert!(c.heading_rate_rad_s > 0.0, "{}", c.heading_rate_rad_s);
         // Without the second threat, the right-of-way turn right stands.
@@ -405,9 +514,101 @@ mod tests {
             ..Default::default()
         };
         assert!(
-            command(0, &own, &alone, &[], &detections[..1], &PARAMS, &VEHICLE).heading_rate_rad_s
+            command(
+                0,
+                &own,
+                None,
+                &alone,
+                &[],
+                &detections[..1],
+                &PARAMS,
+                &VEHICLE,
+                &REGIONS
+            )
+            .heading_rate_rad_s
                 < 0.0
         );
+    }
+
+    #[test]
+    fn avoids_a_building_that_is_not_in_conflict() {
+        // The same geometry, but the building ahead-right is not (yet) a conflict:
+        // it is sensed, so the manoeuvre still may not turn into it.
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let detections = [obstacle(1, 50.0, 0.0, 5.0), obstacle(2, 45.0, -40.0, 10.0)];
+        let status = ConflictStatus {
+            inner: true,
+            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
+            ..Default::default()
+        };
+        let c = command(
+            0,
+            &own,
+            None,
+            &status,
+            &[],
+            &detections,
+            &PARAMS,
+            &VEHICLE,
+            &REGIONS,
+        );
+        assert!(c.heading_rate_rad_s > 0.0, "{}", c.heading_rate_rad_s);
+        // Its plan stays well clear of the second building, and is what
+        // `controls` fly.
+        let flown = VEHICLE.rollout(&own, &c.controls);
+        assert_eq!(flown, c.predicted);
+        for s in &c.predicted {
+            assert!(detections[1].distance_from(&s.position()) > 40.0, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn commits_to_the_side_it_turned_to_at_the_last_step() {
+        // A building dead ahead, entering Ω_i: holding the law's right turn does
+        // not keep R_s + 10 m, and no candidate does; each side is exactly as good
+        // (mirror images), so the side the UAV already turned to wins, whichever
+        // it was, and its plan still keeps clear of R_s.
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let detections = [obstacle(1, 60.0, 0.0, 5.0)];
+        let status = ConflictStatus {
+            inner: true,
+            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
+            ..Default::default()
+        };
+        let run = |previous| {
+            command(
+                0,
+                &own,
+                previous,
+                &status,
+                &[],
+                &detections,
+                &PARAMS,
+                &VEHICLE,
+                &REGIONS,
+            )
+        };
+        let preferred = u(own, detections[0].position, Vector2::zeros(), &PARAMS);
+        let law_plan = VEHICLE.rollout(&own, &vec![preferred; 30]);
+        assert!(law_plan
+            .iter()
+            .any(|s| detections[0].distance_from(&s.position()) < 40.0));
+        let left = run(Some(0.6));
+        let right = run(Some(-0.6));
+
+        assert_eq!(left.heading_rate_rad_s, 0.6);
+        assert_eq!(right.heading_rate_rad_s, -0.6);
+        let closest = |c: &ReactiveCommand| {
+            c.predicted
+                .iter()
+                .map(|s| detections[0].distance_from(&s.position()))
+                .fold(f64::INFINITY, f64::min)
+        };
+        assert_eq!(closest(&left), closest(&right));
+        assert!(closest(&left) > 30.0, "{}", closest(&left));
+        for c in [&left, &right] {
+            assert!(c.controls.iter().all(|u| u.abs() <= 0.6 && u.is_finite()));
+        }
     }
 
     #[test]
@@ -420,11 +621,13 @@ mod tests {
         let c = command(
             0,
             &UavState::new(0.0, 0.0, 0.0),
+            None,
             &status,
             &[],
             &[obstacle(1, 65.0, 0.0, 2.0)],
             &PARAMS,
             &VEHICLE,
+            &REGIONS,
         );
         assert!(!c.valid);
         assert_eq!(c.predicted.len(), 30);

@@ -8,6 +8,7 @@ use conflict_detector::DetectorParams;
 use dmpc_controller::DmpcParams;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::params::{ParamError, ParamErrorKind, ParamFile, ParamSet, ParamValue};
+use hcas_core::perception::PerceptionParams;
 use hcas_core::regions::RegionParams;
 use path_planner::replan::PlannerParams;
 use path_planner::PlosParams;
@@ -31,6 +32,7 @@ pub struct SimParams {
 pub struct UavParams {
     pub vehicle: VehicleParams,
     pub regions: RegionParams,
+    pub perception: PerceptionParams,
     pub plos: PlosParams,
     pub planner: PlannerParams,
     pub detector: DetectorParams,
@@ -146,6 +148,9 @@ impl FleetParams {
             }
             // One policy per UAV: the in-process stack has one (the DDS nodes each
             // read theirs, so a file giving them different ones is refused here).
+            for (_, p) in [&dmpc, &reactive] {
+                PerceptionParams::from_params(p)?;
+            }
             let policy = policy_from_params(&arbiter.1)?;
             for (_, p) in [&planner, &dmpc] {
                 if policy_from_params(p)? != policy {
@@ -158,6 +163,7 @@ impl FleetParams {
             uavs.push(UavParams {
                 vehicle: VehicleParams::from_params(&arbiter.1)?,
                 regions: RegionParams::from_params(&arbiter.1)?,
+                perception: PerceptionParams::from_params(&detector.1)?,
                 plos: PlosParams::from_params(&planner.1)?,
                 planner: PlannerParams::from_params(&planner.1)?,
                 detector: DetectorParams::from_params(&detector.1)?,

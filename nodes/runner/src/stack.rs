@@ -13,6 +13,7 @@ use dmpc_controller::{DmpcController, DmpcError, DmpcInputs};
 use hcas_core::intent::Intent;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::path::ClosedPath;
+use hcas_core::perception::{DetectionMemory, PerceptionParams};
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, LayerCommand, ObjectSnapshot, UavState};
 use path_planner::replan::PathPlanner;
@@ -108,6 +109,7 @@ pub struct DetectorStage {
     params: DetectorParams,
     regions: RegionParams,
     vehicle: VehicleParams,
+    memory: DetectionMemory,
 }
 
 impl DetectorStage {
@@ -116,12 +118,14 @@ impl DetectorStage {
         params: DetectorParams,
         regions: RegionParams,
         vehicle: VehicleParams,
+        perception: &PerceptionParams,
     ) -> Self {
         Self {
             id,
             params,
             regions,
             vehicle,
+            memory: DetectionMemory::new(perception, vehicle.period_s),
         }
     }
 
@@ -129,7 +133,7 @@ impl DetectorStage {
     /// `/fleet/intent` of step k−1 (every UAV's, this one's included: its own intent
     /// is the plan in force, whose `predicted[0]` is now).
     pub fn step(
-        &self,
+        &mut self,
         step: u64,
         state: &UavState,
         track: &LayerCommand,
@@ -137,6 +141,7 @@ impl DetectorStage {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> ConflictStatus {
+        let detections = &self.memory.update(step, detections);
         let others = neighbour_intents(intents, self.id);
         let own_plan = intents
             .iter()
@@ -168,6 +173,7 @@ pub struct DmpcStage {
     id: u32,
     dmpc: DmpcController,
     enabled: bool,
+    memory: DetectionMemory,
 }
 
 impl DmpcStage {
@@ -178,11 +184,13 @@ impl DmpcStage {
         regions: &RegionParams,
         plos: PlosParams,
         policy: Policy,
+        perception: &PerceptionParams,
     ) -> Result<Self, DmpcError> {
         Ok(Self {
             id,
             dmpc: DmpcController::new(params, vehicle, regions, plos)?,
             enabled: policy != Policy::TrackOnly,
+            memory: DetectionMemory::new(perception, vehicle.period_s),
         })
     }
 
@@ -199,6 +207,7 @@ impl DmpcStage {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> LayerCommand {
+        let detections = &self.memory.update(step, detections);
         if !(status.any() && self.enabled) {
             self.dmpc.reset();
             return LayerCommand::idle(Layer::Dmpc);
@@ -229,41 +238,59 @@ pub struct ReactiveStage {
     id: u32,
     params: ReactiveParams,
     vehicle: VehicleParams,
+    regions: RegionParams,
+    memory: DetectionMemory,
 }
 
 impl ReactiveStage {
-    pub fn new(id: u32, params: ReactiveParams, vehicle: VehicleParams) -> Self {
+    pub fn new(
+        id: u32,
+        params: ReactiveParams,
+        vehicle: VehicleParams,
+        regions: RegionParams,
+        perception: &PerceptionParams,
+    ) -> Self {
         Self {
             id,
             params,
             vehicle,
+            regions,
+            memory: DetectionMemory::new(perception, vehicle.period_s),
         }
     }
 
-    /// Inputs: `state`, `conflicts` and `detections` of step k, `/fleet/intent` of k−1.
+    /// Inputs: `state`, `conflicts` and `detections` of step k, `/fleet/intent` of k−1
+    /// (every UAV's: its own gives the command applied at k−1).
     pub fn step(
-        &self,
+        &mut self,
         step: u64,
         state: &UavState,
         status: &ConflictStatus,
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> LayerCommand {
+        let detections = &self.memory.update(step, detections);
         let others = neighbour_intents(intents, self.id);
+        let previous = intents
+            .iter()
+            .find(|i| i.uav_id == self.id && i.step + 1 == step)
+            .and_then(|i| i.controls.first().copied());
         let r = reactive_guard::command(
             step,
             state,
+            previous,
             status,
             &others,
             detections,
             &self.params,
             &self.vehicle,
+            &self.regions,
         );
         LayerCommand {
             layer: Layer::Reactive,
             heading_rate_rad_s: r.heading_rate_rad_s,
             valid: r.valid,
-            controls: vec![r.heading_rate_rad_s; r.predicted.len()],
+            controls: r.controls,
             predicted: r.predicted,
             solve_time_s: 0.0,
         }
@@ -374,9 +401,17 @@ impl UavStack {
             planner: PlannerStage::new(
                 original, p.plos, p.planner, p.vehicle, &p.regions, p.policy,
             ),
-            detector: DetectorStage::new(id, p.detector, p.regions, p.vehicle),
-            dmpc: DmpcStage::new(id, p.dmpc, p.vehicle, &p.regions, p.plos, p.policy)?,
-            reactive: ReactiveStage::new(id, p.reactive, p.vehicle),
+            detector: DetectorStage::new(id, p.detector, p.regions, p.vehicle, &p.perception),
+            dmpc: DmpcStage::new(
+                id,
+                p.dmpc,
+                p.vehicle,
+                &p.regions,
+                p.plos,
+                p.policy,
+                &p.perception,
+            )?,
+            reactive: ReactiveStage::new(id, p.reactive, p.vehicle, p.regions, &p.perception),
             arbiter: ArbiterStage::new(id, p.policy, p.vehicle),
         })
     }
