@@ -22,9 +22,9 @@ pub struct DmpcParams {
     /// Neighbour half-planes keep R_s + this margin between centres, so the slack
     /// that softens them stays outside R_s [m] (≥ 0).
     pub separation_margin_m: f64,
-    /// Static-obstacle half-planes keep R_s + this from the surface [m] (≥ 0; at
-    /// most the path planner's clearance margin, or the DMPC pushes a UAV off a
-    /// detour that keeps clear).
+    /// Static-obstacle half-planes keep R_s + this from the surface [m] (≥ 0). It
+    /// may exceed the path planner's clearance margin: the side-keeping tilt
+    /// (`static_normal_rotation_rad`) then widens a detour instead of crossing it.
     pub static_separation_margin_m: f64,
     /// Dynamic-obstacle half-planes keep R_s + this from the surface [m] (≥ 0):
     /// larger than the neighbours', a sensed object's constant-velocity

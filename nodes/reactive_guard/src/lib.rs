@@ -289,23 +289,22 @@ pub fn command(
             let capped = d.min(safe);
             (capped, -(c.u - last).abs(), -(c.turn_steps as f64))
         };
+        // Turns of hold, 2·hold, … steps, the last one cut to the lookahead.
+        let turns = || {
+            (1..)
+                .map(move |i| i * hold)
+                .take_while(move |&t| t < steps)
+                .chain(std::iter::once(steps))
+        };
         for u in [w, -w, 0.5 * w, -0.5 * w] {
-            let mut turn_steps = hold;
-            loop {
-                let c = Candidate {
-                    u,
-                    turn_steps: turn_steps.min(steps),
-                };
+            for turn_steps in turns() {
+                let c = Candidate { u, turn_steps };
                 let (d, p) = score(c);
                 if key(&c, d).partial_cmp(&key(&best.0, best.1))
                     == Some(std::cmp::Ordering::Greater)
                 {
                     best = (c, d, p);
                 }
-                if turn_steps >= steps {
-                    break;
-                }
-                turn_steps += hold;
             }
         }
         (best.0, best.2)
@@ -346,6 +345,26 @@ mod tests {
 
     fn u(own: UavState, p: Point2<f64>, v: Vector2<f64>, params: &ReactiveParams) -> f64 {
         law(&own, 19.0, &p, &v, params, &VEHICLE)
+    }
+
+    /// The layer at step 0 without neighbours, with the test parameters.
+    fn react(
+        own: &UavState,
+        previous_rad_s: Option<f64>,
+        status: &ConflictStatus,
+        detections: &[ObjectSnapshot],
+    ) -> ReactiveCommand {
+        command(
+            0,
+            own,
+            previous_rad_s,
+            status,
+            &[],
+            detections,
+            &PARAMS,
+            &VEHICLE,
+            &REGIONS,
+        )
     }
 
     #[test]
@@ -466,16 +485,11 @@ mod tests {
 
     #[test]
     fn nothing_to_do_is_not_valid() {
-        let c = command(
-            0,
+        let c = react(
             &UavState::new(0.0, 0.0, 0.0),
             None,
             &ConflictStatus::default(),
             &[],
-            &[],
-            &PARAMS,
-            &VEHICLE,
-            &REGIONS,
         );
         assert!(!c.valid && c.heading_rate_rad_s == 0.0 && c.primary.is_none());
     }
@@ -494,17 +508,7 @@ mod tests {
             ],
             ..Default::default()
         };
-        let c = command(
-            0,
-            &own,
-            None,
-            &status,
-            &[],
-            &detections,
-            &PARAMS,
-            &VEHICLE,
-            &REGIONS,
-        );
+        let c = react(&own, None, &status, &detections);
         assert!(c.valid && c.primary == Some(1));
         assert!(c.heading_rate_rad_s > 0.0, "{}", c.heading_rate_rad_s);
         // Without the second threat, the right-of-way turn right stands.
@@ -513,21 +517,7 @@ mod tests {
             conflicts: vec![status.conflicts[0]],
             ..Default::default()
         };
-        assert!(
-            command(
-                0,
-                &own,
-                None,
-                &alone,
-                &[],
-                &detections[..1],
-                &PARAMS,
-                &VEHICLE,
-                &REGIONS
-            )
-            .heading_rate_rad_s
-                < 0.0
-        );
+        assert!(react(&own, None, &alone, &detections[..1]).heading_rate_rad_s < 0.0);
     }
 
     #[test]
@@ -541,17 +531,7 @@ mod tests {
             conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
             ..Default::default()
         };
-        let c = command(
-            0,
-            &own,
-            None,
-            &status,
-            &[],
-            &detections,
-            &PARAMS,
-            &VEHICLE,
-            &REGIONS,
-        );
+        let c = react(&own, None, &status, &detections);
         assert!(c.heading_rate_rad_s > 0.0, "{}", c.heading_rate_rad_s);
         // Its plan stays well clear of the second building, and is what
         // `controls` fly.
@@ -575,19 +555,7 @@ mod tests {
             conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
             ..Default::default()
         };
-        let run = |previous| {
-            command(
-                0,
-                &own,
-                previous,
-                &status,
-                &[],
-                &detections,
-                &PARAMS,
-                &VEHICLE,
-                &REGIONS,
-            )
-        };
+        let run = |previous| react(&own, previous, &status, &detections);
         let preferred = u(own, detections[0].position, Vector2::zeros(), &PARAMS);
         let law_plan = VEHICLE.rollout(&own, &vec![preferred; 30]);
         assert!(law_plan
@@ -618,16 +586,11 @@ mod tests {
             conflicts: vec![conflict(1, ObjectKind::Static, Region::Middle, 1.0)],
             ..Default::default()
         };
-        let c = command(
-            0,
+        let c = react(
             &UavState::new(0.0, 0.0, 0.0),
             None,
             &status,
-            &[],
             &[obstacle(1, 65.0, 0.0, 2.0)],
-            &PARAMS,
-            &VEHICLE,
-            &REGIONS,
         );
         assert!(!c.valid);
         assert_eq!(c.predicted.len(), 30);

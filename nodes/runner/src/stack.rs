@@ -31,6 +31,14 @@ pub fn neighbour_intents(intents: &[Intent], own_id: u32) -> Vec<Intent> {
         .collect()
 }
 
+/// The UAV's own intent stamped k−1 among `intents`, if it came: the plan in force
+/// at step k (`predicted[0]` is now, `controls[0]` the command applied at k−1).
+fn own_intent(intents: &[Intent], own_id: u32, step: u64) -> Option<&Intent> {
+    intents
+        .iter()
+        .find(|i| i.uav_id == own_id && i.step + 1 == step)
+}
+
 /// What `path_planner` publishes at step k: `reference_path` (revision, detour or
 /// not; the path itself is [`PlannerStage::reference`]) and `cmd/track`.
 #[derive(Debug, Clone, PartialEq)]
@@ -143,9 +151,7 @@ impl DetectorStage {
     ) -> ConflictStatus {
         let detections = &self.memory.update(step, detections);
         let others = neighbour_intents(intents, self.id);
-        let own_plan = intents
-            .iter()
-            .find(|i| i.uav_id == self.id && i.step + 1 == step)
+        let own_plan = own_intent(intents, self.id, step)
             .map_or(&[][..], |i| i.predicted.get(1..).unwrap_or(&[]));
         detect(
             &DetectorInputs {
@@ -271,10 +277,7 @@ impl ReactiveStage {
     ) -> LayerCommand {
         let detections = &self.memory.update(step, detections);
         let others = neighbour_intents(intents, self.id);
-        let previous = intents
-            .iter()
-            .find(|i| i.uav_id == self.id && i.step + 1 == step)
-            .and_then(|i| i.controls.first().copied());
+        let previous = own_intent(intents, self.id, step).and_then(|i| i.controls.first().copied());
         let r = reactive_guard::command(
             step,
             state,
