@@ -11,7 +11,7 @@
       mode: lockstep                   # lockstep: each node waits for its inputs of step k | realtime: wall clock
       timeout_s: 30.0                  # lockstep: an input missing this long is an error naming node, topic, step [s]
       deadline_s: 0.05                 # realtime: the arbiter publishes cmd this long after state(k), with what answered [s]
-      wait_for_recorder: false         # sensing_sim starts once the recorder subscribed /hcas/recording (hcas launch sets it when recording)
+      wait_for_recorder: false         # sensing_sim starts once the recorder subscribed /hcas/recording and exits once it answered the end on /hcas/recorded (hcas launch sets it when recording)
     uav:
       speed_m_s: 19.0                  # V, constant cruise speed [m/s]
       max_heading_rate_rad_s: 0.6      # ω_max, |u| bound [rad/s]

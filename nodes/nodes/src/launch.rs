@@ -15,6 +15,9 @@
 //! Discovery stays on loopback unless `network` is set (`HCAS_DDS_NETWORK=all`
 //! in the nodes' environment). When the simulator has flown every step the other
 //! nodes get SIGINT (then SIGKILL after 5 s), and the simulator's summary is read.
+//! SIGINT or SIGTERM to the launcher stops every node the same way; the handlers are
+//! installed before the first node starts ([`hcas_ros::Shutdown`]: level-triggered, so
+//! a signal cannot slip between two polls; a second signal exits at once).
 //! A node that exits before the simulator has finished ends a lockstep launch with an
 //! error naming it (the fleet would wait for it forever); in a realtime launch the run
 //! goes on without it — the arbiter falls back to the layers still answering — and the
@@ -34,6 +37,7 @@ use std::time::Duration;
 use anyhow::{anyhow, bail, Context, Result};
 use hcas_core::params::{overrides_file_text, ParamFile, ParamValue};
 use hcas_core::scenario::{ScenarioFile, SensingMode};
+use hcas_ros::{Shutdown, ShutdownReason};
 use hcas_runner::fleet_params::SteppingMode;
 use hcas_runner::FleetParams;
 use tokio::io::{AsyncBufReadExt, BufReader};
@@ -122,6 +126,8 @@ pub struct Launch {
     pub lost: Vec<(String, std::process::ExitStatus)>,
     /// The recorder of [`start_recorded`].
     pub recorder: Option<Recorder>,
+    /// Set by SIGINT/SIGTERM to the launcher.
+    shutdown: Shutdown,
 }
 
 /// The node's fully qualified name.
@@ -135,6 +141,7 @@ pub fn node_fqn(uav: Option<u32>, kind: NodeKind) -> String {
 /// Checks the parameters against every node, writes the overrides file and starts
 /// every node (the simulator last).
 pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
+    let shutdown = Shutdown::install()?;
     if !cfg.network && hcas_ros::loopback_multicast() == Some(false) {
         bail!("{}", hcas_ros::LOOPBACK_WITHOUT_MULTICAST);
     }
@@ -211,6 +218,7 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
         realtime: fleet.stepping.mode == SteppingMode::Realtime,
         lost: Vec::new(),
         recorder: None,
+        shutdown,
     })
 }
 
@@ -240,6 +248,8 @@ pub fn run_info(cfg: &LaunchConfig) -> Result<RunInfo> {
 /// [`start`], recording every topic into a new bag in `bag_dir` (see the module docs).
 /// Must run inside a tokio runtime.
 pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
+    // Before the recorder: a signal from now on stops the launch cleanly.
+    Shutdown::install()?;
     let info = run_info(cfg)?;
     let mut rc = RecorderConfig::fleet(
         BagTarget::Dir {
@@ -357,8 +367,6 @@ impl Launch {
     }
 
     async fn wait_inner(&mut self, mut progress: impl FnMut(u64)) -> Result<()> {
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-            .context("install the SIGTERM handler")?;
         let stdout = self
             .sim
             .stdout
@@ -388,8 +396,11 @@ impl Launch {
                         self.lost.push((fqn, status));
                     }
                 }
-                _ = tokio::signal::ctrl_c() => break Err(anyhow!("interrupted")),
-                _ = term.recv() => break Err(anyhow!("terminated (SIGTERM)")),
+                reason = self.shutdown.wait() => break Err(match reason {
+                    ShutdownReason::Interrupt => anyhow!("interrupted"),
+                    ShutdownReason::Terminate => anyhow!("terminated (SIGTERM)"),
+                    ShutdownReason::Requested => anyhow!("stopped"),
+                }),
             }
         };
         self.stop().await;

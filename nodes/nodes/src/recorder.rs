@@ -23,17 +23,31 @@
 //! - **Flushing**: [`hcas_bag::BagWriter::flush_if_due`] every 250 ms, so a chunk
 //!   reaches the file at least once a second: a recorder killed with SIGKILL loses
 //!   at most the last second ([`hcas_bag::Bag::recover`] reads the rest).
+//! - **End** (the shutdown race): a node's reliable writer repairs a lost sample only
+//!   while its process lives, so the run may not end before the recorder has every
+//!   sample. With a handshake the simulator, after its final state (step N), publishes
+//!   that step's sim time on [`topics::RECORDING`]; once every publisher of every
+//!   recorded topic has delivered a message stamped at least that ([`Stamped`];
+//!   reliable readers deliver each writer's samples in order, so nothing before it is
+//!   missing), the recorder answers with the same stamp on [`topics::RECORDED`], and
+//!   only then does the simulator exit and the launcher stop the other nodes.
 //! - **Stop**: [`Recorder::finish`] keeps receiving until the topics are quiet
-//!   ([`QUIET`]) and finishes the file (summary, indexes, footer).
+//!   ([`QUIET`]) and finishes the file (summary, indexes, footer); a topic that had not
+//!   reached an announced end is logged by name.
 
+use std::collections::HashMap;
+use std::hash::Hash;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use anyhow::{anyhow, Context, Result};
 use hcas_bag::{BagOptions, BagSummary, BagWriter, QosDescription, RunInfo};
+use hcas_msgs::builtin_interfaces::msg::Time;
+use hcas_msgs::std_msgs::msg::Header;
 use hcas_msgs::RosMessage;
-use hcas_ros::{Network, RosNode, Subscription};
+use hcas_ros::ros2_client::Gid;
+use hcas_ros::{Network, Publisher, RosNode, Subscription};
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
 
@@ -74,7 +88,81 @@ pub fn with_type<V: TypeVisitor>(type_name: &str, visit: V) -> Option<V::Output>
 /// A generic action over a message type (see [`with_type`]).
 pub trait TypeVisitor {
     type Output;
-    fn visit<M: RosMessage>(self) -> Self::Output;
+    fn visit<M: RosMessage + Stamped>(self) -> Self::Output;
+}
+
+/// The sim time a recorded message is of: the header stamp of the hcas messages,
+/// `/clock`'s time, the first marker's stamp of a `MarkerArray` (every marker of `/viz`
+/// carries its step's stamp). `None` for a message that carries none (an empty
+/// `MarkerArray`).
+pub trait Stamped {
+    fn stamp(&self) -> Option<&Time>;
+}
+
+macro_rules! stamped_by_header {
+    ($($t:ty),*) => {
+        $(impl Stamped for $t {
+            fn stamp(&self) -> Option<&Time> {
+                Some(&self.header.stamp)
+            }
+        })*
+    };
+}
+stamped_by_header!(
+    hcas_msgs::msg::ObstacleArray,
+    hcas_msgs::msg::UavState,
+    hcas_msgs::msg::ReferencePath,
+    hcas_msgs::msg::HeadingRateCommand,
+    hcas_msgs::msg::ConflictStatus,
+    hcas_msgs::msg::Intent
+);
+
+impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
+    fn stamp(&self) -> Option<&Time> {
+        Some(&self.clock)
+    }
+}
+
+impl Stamped for hcas_msgs::visualization_msgs::msg::MarkerArray {
+    fn stamp(&self) -> Option<&Time> {
+        self.markers.first().map(|m| &m.header.stamp)
+    }
+}
+
+/// A ROS time in nanoseconds (ordered like the time).
+pub fn time_ns(t: &Time) -> i64 {
+    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+}
+
+/// The newest sim time each publisher of each recorded topic has delivered: what the
+/// end handshake checks (see the module docs). `P` identifies a publisher (its GID).
+#[derive(Debug)]
+struct Delivered<P> {
+    newest: Vec<HashMap<P, i64>>,
+}
+
+impl<P: Hash + Eq> Delivered<P> {
+    fn new(topics: usize) -> Self {
+        Self {
+            newest: (0..topics).map(|_| HashMap::new()).collect(),
+        }
+    }
+
+    /// A message of `topic` from `publisher` stamped `stamp_ns` arrived.
+    fn record(&mut self, topic: usize, publisher: P, stamp_ns: Option<i64>) {
+        if let Some(t) = stamp_ns {
+            let newest = self.newest[topic].entry(publisher).or_insert(t);
+            *newest = (*newest).max(t);
+        }
+    }
+
+    /// The topics on which fewer publishers than `publishers[topic]` (those matched
+    /// now) have delivered a message stamped `end_ns` or later.
+    fn behind(&self, end_ns: i64, publishers: &[usize]) -> Vec<usize> {
+        (0..self.newest.len())
+            .filter(|&i| self.newest[i].values().filter(|&&t| t >= end_ns).count() < publishers[i])
+            .collect()
+    }
 }
 
 /// One topic to record.
@@ -158,6 +246,27 @@ pub enum BagTarget {
     File(PathBuf),
 }
 
+/// The topics of the handshake with the simulator (`std_msgs/Header`, the sim time in
+/// `stamp`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Handshake {
+    /// Subscribed once every recorded topic has a publisher: the simulator's start
+    /// signal; the simulator then announces the run's end on it.
+    pub recording: String,
+    /// The recorder's answer to the end: every topic has reached it.
+    pub recorded: String,
+}
+
+impl Default for Handshake {
+    /// [`topics::RECORDING`] and [`topics::RECORDED`].
+    fn default() -> Self {
+        Self {
+            recording: topics::RECORDING.to_string(),
+            recorded: topics::RECORDED.to_string(),
+        }
+    }
+}
+
 /// What to record.
 #[derive(Debug, Clone)]
 pub struct RecorderConfig {
@@ -165,10 +274,9 @@ pub struct RecorderConfig {
     /// Written first as the `hcas_run` metadata record.
     pub run_info: Option<RunInfo>,
     pub topics: Vec<RecordTopic>,
-    /// Subscribed (as `std_msgs/Header`; nothing is published on it) once every
-    /// recorded topic has a publisher: the simulator's start signal
-    /// ([`topics::RECORDING`]).
-    pub handshake: Option<String>,
+    /// The handshake with the simulator (see the module docs); `None` records
+    /// whatever comes until [`Recorder::finish`].
+    pub handshake: Option<Handshake>,
     pub domain_id: Option<u16>,
     pub network: Network,
     /// Longest wait for the topics' publishers before subscribing `handshake`.
@@ -183,7 +291,7 @@ impl RecorderConfig {
             target,
             run_info: Some(run_info),
             topics: fleet_topics(uav_ids),
-            handshake: Some(topics::RECORDING.to_string()),
+            handshake: Some(Handshake::default()),
             domain_id: None,
             network: Network::Loopback,
             wait_timeout: Duration::from_secs(60),
@@ -198,6 +306,9 @@ struct Received {
     cdr: Vec<u8>,
     log_ns: u64,
     publish_ns: u64,
+    publisher: Gid,
+    /// Its sim time ([`Stamped`], [`time_ns`]).
+    stamp_ns: Option<i64>,
 }
 
 /// A subscription of any type.
@@ -211,7 +322,7 @@ trait AnySubscription: Send + Sync {
     fn forward(&self, index: usize, tx: mpsc::UnboundedSender<Received>) -> JoinHandle<()>;
 }
 
-impl<M: RosMessage> AnySubscription for Arc<Subscription<M>> {
+impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
     fn publisher_count(&self, node: &hcas_ros::ros2_client::Node) -> usize {
         self.inner().get_publisher_count(node)
     }
@@ -248,6 +359,8 @@ impl<M: RosMessage> AnySubscription for Arc<Subscription<M>> {
                                         cdr,
                                         log_ns,
                                         publish_ns,
+                                        publisher: info.publisher_gid(),
+                                        stamp_ns: m.stamp().map(time_ns),
                                     })
                                     .is_err()
                                 {
@@ -278,7 +391,7 @@ struct Subscribe<'a> {
 
 impl TypeVisitor for Subscribe<'_> {
     type Output = Result<Box<dyn AnySubscription>>;
-    fn visit<M: RosMessage>(self) -> Self::Output {
+    fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
         let sub = self
             .node
             .subscription::<M>(self.topic, READER_DEPTH)
@@ -380,7 +493,7 @@ impl Recorder {
 struct Probe;
 impl TypeVisitor for Probe {
     type Output = ();
-    fn visit<M: RosMessage>(self) {}
+    fn visit<M: RosMessage + Stamped>(self) {}
 }
 
 async fn record(
@@ -418,13 +531,30 @@ async fn record(
         subs.push((i, s));
     }
     let mut flush = tokio::time::interval(Duration::from_millis(250));
-    let write = |bag: &mut BagWriter, r: Received| -> Result<()> {
+    let mut delivered = Delivered::<Gid>::new(cfg.topics.len());
+    let write = |bag: &mut BagWriter, delivered: &mut Delivered<Gid>, r: Received| -> Result<()> {
+        delivered.record(r.topic, r.publisher, r.stamp_ns);
         bag.write_raw(channels[r.topic], r.log_ns, r.publish_ns, &r.cdr)?;
         Ok(())
     };
+    // The answer to the simulator's end (created first, so that it is matched by then).
+    let recorded: Option<Publisher<Header>> = match &cfg.handshake {
+        Some(h) => Some(
+            node.publisher::<Header>(&h.recorded, 1)
+                .with_context(|| format!("recorder: publish {}", h.recorded))?,
+        ),
+        None => None,
+    };
+    // The end the simulator announced.
+    let mut end: Option<Time> = None;
+    let publishers = |subs: &[(usize, Box<dyn AnySubscription>)], node: &RosNode<()>| {
+        subs.iter()
+            .map(|(_, s)| s.publisher_count(node.node()))
+            .collect::<Vec<_>>()
+    };
     let stopped = 'run: {
-        let mut _handshake = None;
-        if let Some(handshake) = &cfg.handshake {
+        let mut handshake = None;
+        if let Some(h) = &cfg.handshake {
             // Every topic has a publisher (every node is up), then the handshake.
             {
                 let all = futures::future::join_all(
@@ -450,7 +580,7 @@ async fn record(
                             break;
                         }
                         _ = stop.wait_for(|s| *s) => break 'run true,
-                        r = rx.recv() => if let Some(r) = r { write(&mut bag, r)? },
+                        r = rx.recv() => if let Some(r) = r { write(&mut bag, &mut delivered, r)? },
                         _ = flush.tick() => bag.flush_if_due()?,
                     }
                 }
@@ -460,21 +590,31 @@ async fn record(
             loop {
                 tokio::select! {
                     _ = stop.wait_for(|s| *s) => break 'run true,
-                    r = rx.recv() => if let Some(r) = r { write(&mut bag, r)? },
+                    r = rx.recv() => if let Some(r) = r { write(&mut bag, &mut delivered, r)? },
                     _ = flush.tick() => bag.flush_if_due()?,
                     _ = &mut settle => break,
                 }
             }
-            _handshake = Some(
-                node.subscription::<hcas_msgs::std_msgs::msg::Header>(handshake, 1)
-                    .with_context(|| format!("recorder: subscribe to {handshake}"))?,
+            handshake = Some(
+                node.subscription::<Header>(&h.recording, 1)
+                    .with_context(|| format!("recorder: subscribe to {}", h.recording))?,
             );
         }
         let _ = ready.send(true);
         loop {
             tokio::select! {
                 _ = stop.wait_for(|s| *s) => break 'run true,
-                r = rx.recv() => if let Some(r) = r { write(&mut bag, r)? },
+                r = rx.recv() => if let Some(r) = r {
+                    let was_behind = end.as_ref().is_some_and(|e| !delivered.behind(time_ns(e), &publishers(&subs, &node)).is_empty());
+                    write(&mut bag, &mut delivered, r)?;
+                    if was_behind {
+                        answer(recorded.as_ref(), &delivered, end.as_ref(), &publishers(&subs, &node))?;
+                    }
+                },
+                h = next_header(handshake.as_ref()) => {
+                    end = Some(h?.stamp);
+                    answer(recorded.as_ref(), &delivered, end.as_ref(), &publishers(&subs, &node))?;
+                }
                 _ = flush.tick() => bag.flush_if_due()?,
             }
         }
@@ -484,7 +624,7 @@ async fn record(
     let deadline = tokio::time::Instant::now() + DRAIN_MAX;
     loop {
         tokio::select! {
-            r = rx.recv() => match r { Some(r) => write(&mut bag, r)?, None => break },
+            r = rx.recv() => match r { Some(r) => write(&mut bag, &mut delivered, r)?, None => break },
             _ = tokio::time::sleep(QUIET) => break,
             _ = tokio::time::sleep_until(deadline) => break,
         }
@@ -495,11 +635,114 @@ async fn record(
     for t in tasks {
         let _ = t.await;
     }
-    drop(subs);
     while let Ok(r) = rx.try_recv() {
-        write(&mut bag, r)?;
+        write(&mut bag, &mut delivered, r)?;
     }
+    if let Some(e) = &end {
+        let late: Vec<&str> = delivered
+            .behind(time_ns(e), &publishers(&subs, &node))
+            .into_iter()
+            .map(|i| cfg.topics[i].topic.as_str())
+            .collect();
+        if !late.is_empty() {
+            tracing::warn!(
+                "recorder: {} did not reach the run's end ({} s sim time) before the recording stopped",
+                late.join(", "),
+                time_ns(e) as f64 * 1e-9
+            );
+        }
+    }
+    drop(subs);
     let summary = bag.finish()?;
     node.shutdown().await;
     Ok(summary)
+}
+
+/// Answers the simulator's `end` on `recorded` if every topic has reached it
+/// (`publishers`: the matched publishers of each topic).
+fn answer(
+    recorded: Option<&Publisher<Header>>,
+    delivered: &Delivered<Gid>,
+    end: Option<&Time>,
+    publishers: &[usize],
+) -> Result<()> {
+    if let (Some(end), Some(p)) = (end, recorded) {
+        if delivered.behind(time_ns(end), publishers).is_empty() {
+            p.publish(Header {
+                stamp: end.clone(),
+                frame_id: String::new(),
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// The next message on the handshake topic; never resolves without one. Cancel-safe.
+async fn next_header(sub: Option<&Subscription<Header>>) -> Result<Header> {
+    match sub {
+        Some(s) => Ok(s.recv().await?),
+        None => std::future::pending().await,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hcas_msgs::visualization_msgs::msg::{Marker, MarkerArray};
+
+    fn t(sec: i32, nanosec: u32) -> Time {
+        Time { sec, nanosec }
+    }
+
+    #[test]
+    fn times_order_as_nanoseconds() {
+        assert_eq!(time_ns(&t(0, 0)), 0);
+        assert_eq!(time_ns(&t(19, 900_000_000)), 19_900_000_000);
+        assert!(time_ns(&t(20, 0)) > time_ns(&t(19, 999_999_999)));
+        assert_eq!(
+            time_ns(&t(i32::MAX, 999_999_999)),
+            2_147_483_647_999_999_999
+        );
+    }
+
+    #[test]
+    fn the_stamp_of_each_recorded_type() {
+        let mut state = hcas_msgs::msg::UavState::default();
+        state.header.stamp = t(3, 100_000_000);
+        assert_eq!(state.stamp(), Some(&t(3, 100_000_000)));
+        let clock = hcas_msgs::rosgraph_msgs::msg::Clock { clock: t(7, 5) };
+        assert_eq!(clock.stamp(), Some(&t(7, 5)));
+        let mut marker = Marker::default();
+        marker.header.stamp = t(2, 0);
+        let viz = MarkerArray {
+            markers: vec![marker, Marker::default()],
+        };
+        assert_eq!(viz.stamp(), Some(&t(2, 0)));
+        assert_eq!(MarkerArray::default().stamp(), None);
+    }
+
+    #[test]
+    fn a_topic_is_behind_until_each_matched_publisher_reaches_the_end() {
+        // Topic 0 has one publisher, topic 1 two (like /fleet/intent), topic 2 none.
+        let publishers = [1, 2, 0];
+        let mut d = Delivered::<u32>::new(3);
+        let end = 20_000_000_000;
+        assert_eq!(d.behind(end, &publishers), vec![0, 1]);
+        d.record(0, 7, Some(19_900_000_000));
+        d.record(1, 8, Some(end));
+        assert_eq!(
+            d.behind(end, &publishers),
+            vec![0, 1],
+            "one of two publishers"
+        );
+        d.record(0, 7, Some(end));
+        // An older sample arriving late does not lower the newest.
+        d.record(0, 7, Some(1_000_000_000));
+        d.record(1, 9, Some(end + 1));
+        // A message without a stamp counts for nothing.
+        d.record(2, 3, None);
+        assert!(d.behind(end, &publishers).is_empty());
+        // A publisher matched later (a second one on topic 0) is waited for too.
+        assert_eq!(d.behind(end, &[2, 2, 0]), vec![0]);
+    }
 }

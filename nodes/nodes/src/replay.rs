@@ -20,7 +20,7 @@ use hcas_bag::Bag;
 use hcas_msgs::RosMessage;
 use hcas_ros::{Network, Publisher, RosNode, Shutdown};
 
-use crate::recorder::{with_type, TypeVisitor};
+use crate::recorder::{with_type, Stamped, TypeVisitor};
 
 /// How to replay.
 #[derive(Debug, Clone)]
@@ -105,7 +105,7 @@ struct MakePublisher<'a> {
 
 impl TypeVisitor for MakePublisher<'_> {
     type Output = Result<Box<dyn AnyPublisher>>;
-    fn visit<M: RosMessage>(self) -> Self::Output {
+    fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
         let p = self
             .node
             .publisher::<M>(self.topic, self.depth)

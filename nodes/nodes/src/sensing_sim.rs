@@ -6,8 +6,11 @@
 //! it has every UAV's `/uav<i>/cmd` of k (lockstep; it resends step k every
 //! second while some are missing, and errors after `stepping.timeout_s`) or when
 //! the period T has passed (realtime: a UAV whose cmd is late keeps its last heading
-//! rate). After the last step it publishes the final state, writes the run summary
-//! (`summary_file`) and exits.
+//! rate). After the last step it publishes the final state (step N, and its `/viz`),
+//! writes the run summary (`summary_file`) and exits — with
+//! `stepping.wait_for_recorder`, once the recorder has answered that it holds every
+//! topic up to step N (the end handshake of [`crate::recorder`]; its writers must live
+//! until then to repair lost samples).
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -15,17 +18,20 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Result};
 use hcas_core::metrics::MetricsAccumulator;
 use hcas_core::Layer;
+use hcas_msgs::builtin_interfaces::msg::Time;
 use hcas_msgs::msg;
-use hcas_ros::{ros_info, Publisher, RosNode, Subscription};
+use hcas_msgs::std_msgs::msg::Header;
+use hcas_ros::{ros_info, ros_warn, Publisher, RosNode, Subscription};
 use hcas_runner::convert;
 use hcas_runner::fleet_params::SteppingMode;
 use hcas_runner::sim::SimStage;
 use tokio::time::Instant as TokioInstant;
 
 use crate::params::SimNodeParams;
+use crate::recorder::time_ns;
 use crate::summary::RunSummary;
 use crate::topics::{
-    uav_topic, CMD, DEPTH, DETECTIONS, RECORDING, REFERENCE_PATH, STATE, VIZ, VIZ_DEPTH,
+    uav_topic, CMD, DEPTH, DETECTIONS, RECORDED, RECORDING, REFERENCE_PATH, STATE, VIZ, VIZ_DEPTH,
     WORLD_TRUTH,
 };
 use crate::viz::{fleet_markers, reference_marker, UavView};
@@ -94,18 +100,21 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
     }
     // A recorder subscribes the handshake topic once it hears every topic: step 0 then
     // reaches it too (`stepping.wait_for_recorder`, set by `hcas launch`).
-    let _handshake = if p.stepping.wait_for_recorder {
-        let handshake = node.publisher::<hcas_msgs::std_msgs::msg::Header>(RECORDING, 1)?;
+    let handshake = if p.stepping.wait_for_recorder {
+        let h = RecorderHandshake {
+            recording: node.publisher::<Header>(RECORDING, 1)?,
+            recorded: node.subscription::<Header>(RECORDED, 1)?,
+        };
         ros_info!(
             log,
             "waiting for a recorder ({} subscriber)",
-            handshake.topic()
+            h.recording.topic()
         );
         tokio::select! {
-            _ = node.wait_for_subscribers(&handshake, 1) => {}
+            _ = node.wait_for_subscribers(&h.recording, 1) => {}
             _ = shutdown.wait() => return finish(node, io).await,
         }
-        Some(handshake)
+        Some(h)
     } else {
         None
     };
@@ -120,7 +129,8 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
     );
     let started = Instant::now();
     let mut tick = TokioInstant::now();
-    for k in 0..p.steps {
+    // Steps 0..N-1 are flown; step N is the final state, for recorders and rviz.
+    for k in 0..=p.steps {
         publish_step(&sim, k, &clock_pub, &truth_pub, &io, period, v.speed_m_s).await?;
         publish_viz(
             &viz_pub,
@@ -134,6 +144,9 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             &p.sim.regions,
         )
         .await?;
+        if k == p.steps {
+            break;
+        }
         // Collect the commands of step k.
         let mut cmds: Vec<Option<msg::HeadingRateCommand>> = vec![None; io.len()];
         let step_started = TokioInstant::now();
@@ -188,17 +201,6 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
         }
     }
     let wall_s = started.elapsed().as_secs_f64();
-    // The final state, for recorders and rviz.
-    publish_step(
-        &sim,
-        p.steps,
-        &clock_pub,
-        &truth_pub,
-        &io,
-        period,
-        v.speed_m_s,
-    )
-    .await?;
     let m = metrics.finish();
     ros_info!(
         log,
@@ -219,9 +221,57 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
         }
         .write(std::path::Path::new(path))?;
     }
-    // Let reliable writers deliver the last samples before the participant goes.
-    tokio::time::sleep(Duration::from_millis(200)).await;
+    match &handshake {
+        Some(h) => {
+            let end = convert::step_time(p.steps, period);
+            tokio::select! {
+                r = h.wait_recorded(end) => r?,
+                _ = shutdown.wait() => {}
+                _ = tokio::time::sleep(Duration::from_secs_f64(p.stepping.timeout_s)) => {
+                    ros_warn!(
+                        log,
+                        "no answer on {} within {} s (stepping.timeout_s): the bag may miss the last samples",
+                        h.recorded.topic(),
+                        p.stepping.timeout_s
+                    );
+                }
+            }
+        }
+        // Let reliable writers deliver the last samples before the participant goes.
+        None => tokio::time::sleep(Duration::from_millis(200)).await,
+    }
     finish(node, io).await
+}
+
+/// The simulator's side of the recorder handshake ([`RECORDING`], [`RECORDED`]).
+struct RecorderHandshake {
+    recording: Publisher<Header>,
+    recorded: Subscription<Header>,
+}
+
+impl RecorderHandshake {
+    /// Announces the run's end (the final state's sim time) every [`RESEND`] until the
+    /// recorder answers that it holds every topic up to it.
+    async fn wait_recorded(&self, end: Time) -> Result<()> {
+        let announce = Header {
+            stamp: end.clone(),
+            frame_id: String::new(),
+        };
+        let end_ns = time_ns(&end);
+        loop {
+            self.recording.publish_async(announce.clone()).await?;
+            let resend = tokio::time::sleep(RESEND);
+            tokio::pin!(resend);
+            loop {
+                tokio::select! {
+                    m = self.recorded.recv() => if time_ns(&m?.stamp) >= end_ns {
+                        return Ok(());
+                    },
+                    _ = &mut resend => break,
+                }
+            }
+        }
+    }
 }
 
 async fn finish(node: RosNode<SimNodeParams>, io: Vec<UavIo>) -> Result<()> {

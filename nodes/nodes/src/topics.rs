@@ -29,12 +29,18 @@ pub const FLEET_INTENT: &str = "/fleet/intent";
 pub const WORLD_TRUTH: &str = "/world/truth";
 /// `sensing_sim` → `visualization_msgs/MarkerArray` for rviz2 and Foxglove.
 pub const VIZ: &str = "/viz";
-/// The recorder's start handshake (`std_msgs/Header`, nothing is ever published):
-/// `hcas launch`'s recorder subscribes it once it hears every recorded topic, and with
-/// `stepping.wait_for_recorder` the simulator waits for that subscriber before step 0,
-/// so the bag starts at step 0. A dedicated topic, so that another subscriber (an
-/// rclpy tool, rviz2) cannot be taken for the recorder.
+/// The recorder's handshake with the simulator (`std_msgs/Header`), start and end.
+/// Start: `hcas launch`'s recorder subscribes it once it hears every recorded topic,
+/// and with `stepping.wait_for_recorder` the simulator waits for that subscriber
+/// before step 0, so the bag starts at step 0. A dedicated topic, so that another
+/// subscriber (an rclpy tool, rviz2) cannot be taken for the recorder. End: after its
+/// final state the simulator publishes that step's sim time (`stamp`) on it, every
+/// second until [`RECORDED`] answers.
 pub const RECORDING: &str = "/hcas/recording";
+/// The recorder's answer to the end announced on [`RECORDING`] (`std_msgs/Header`,
+/// the same `stamp`): every publisher of every recorded topic has delivered a message
+/// of that sim time or later, so the run's nodes may stop (see [`crate::recorder`]).
+pub const RECORDED: &str = "/hcas/recorded";
 
 /// Depth of the per-UAV topics and `/world/truth`.
 pub const DEPTH: usize = 10;

@@ -11,7 +11,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use hcas_bag::{report, Bag, BagOptions, BagWriter, QosDescription};
-use hcas_msgs::msg::{ObstacleArray, UavState};
+use hcas_msgs::msg::{
+    ConflictStatus, HeadingRateCommand, Intent, ObstacleArray, ReferencePath, UavState,
+};
+use hcas_msgs::rosgraph_msgs::msg::Clock;
+use hcas_msgs::visualization_msgs::msg::MarkerArray;
 use hcas_nodes::launch::{self, LaunchConfig, NodeProgram};
 use hcas_nodes::recorder::{BagTarget, RecordTopic, Recorder, RecorderConfig};
 use hcas_nodes::replay::{replay, ReplayConfig};
@@ -49,6 +53,19 @@ fn config(domain: u16, steps: u64, work: &Path) -> LaunchConfig {
     }
 }
 
+/// The steps a topic's messages are of, in order, each once (lockstep resends dropped).
+fn steps_of<M: hcas_msgs::RosMessage>(bag: &Bag, topic: &str, step: fn(&M) -> u64) -> Vec<u64> {
+    let msgs = bag
+        .decode::<M>(topic)
+        .unwrap_or_else(|e| panic!("{topic}: {e}"));
+    dedup(msgs.iter().map(|m| step(&m.msg)).collect())
+}
+
+fn dedup(mut steps: Vec<u64>) -> Vec<u64> {
+    steps.dedup();
+    steps
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "opens DDS participants: run inside tests/netns.sh"]
 async fn a_recorded_lockstep_launch_reports_the_launch_metrics() {
@@ -81,29 +98,51 @@ async fn a_recorded_lockstep_launch_reports_the_launch_metrics() {
         "the bag's metrics are the launch's"
     );
     assert_eq!(r.run.seed, summary.seed);
-    // Every step of every UAV from step 0 (the recorder did not miss the start).
+    // Every step of every topic from step 0 (the recorder did not miss the start) to
+    // the final state N (the end handshake: no node stopped before the recorder had it).
+    let every_step: Vec<u64> = (0..=steps).collect();
     for id in 1..=5 {
-        let states = bag.decode::<UavState>(&format!("/uav{id}/state")).unwrap();
-        let mut seen: Vec<u64> = states.iter().map(|s| s.msg.step).collect();
-        seen.dedup();
-        assert_eq!(seen, (0..=steps).collect::<Vec<_>>(), "/uav{id}/state");
-        for t in [
-            "cmd",
-            "conflicts",
-            "cmd/dmpc",
-            "cmd/reactive",
-            "cmd/track",
-            "reference_path",
-            "detections",
-        ] {
-            let c = bag.channel(&format!("/uav{id}/{t}")).unwrap();
-            assert!(
-                c.message_count >= if t == "detections" { steps + 1 } else { steps },
-                "/uav{id}/{t}: {}",
-                c.message_count
+        let topic = |t: &str| format!("/uav{id}/{t}");
+        assert_eq!(
+            steps_of::<UavState>(&bag, &topic("state"), |m| m.step),
+            every_step
+        );
+        assert_eq!(
+            steps_of::<ObstacleArray>(&bag, &topic("detections"), |m| m.step),
+            every_step
+        );
+        assert_eq!(
+            steps_of::<ReferencePath>(&bag, &topic("reference_path"), |m| m.step),
+            every_step
+        );
+        assert_eq!(
+            steps_of::<ConflictStatus>(&bag, &topic("conflicts"), |m| m.step),
+            every_step
+        );
+        for t in ["cmd", "cmd/dmpc", "cmd/reactive", "cmd/track"] {
+            assert_eq!(
+                steps_of::<HeadingRateCommand>(&bag, &topic(t), |m| m.step),
+                every_step
             );
         }
+        let intents: Vec<u64> = bag
+            .decode::<Intent>("/fleet/intent")
+            .unwrap()
+            .into_iter()
+            .filter(|m| m.msg.state.uav_id == id)
+            .map(|m| m.msg.step)
+            .collect();
+        assert_eq!(dedup(intents), every_step, "/fleet/intent of UAV {id}");
     }
+    // /clock and /viz carry the step as their stamp, k·T.
+    let step_of = |stamp: &hcas_msgs::builtin_interfaces::msg::Time| {
+        (hcas_nodes::recorder::time_ns(stamp) as f64 * 1e-9 / r.run.period_s).round() as u64
+    };
+    let clock = bag.decode::<Clock>("/clock").unwrap();
+    assert_eq!(step_of(&clock.last().unwrap().msg.clock), steps, "/clock");
+    let viz = bag.decode::<MarkerArray>("/viz").unwrap();
+    let last_viz = &viz.last().unwrap().msg.markers[0].header.stamp;
+    assert_eq!(step_of(last_viz), steps, "/viz");
     let truth = bag.decode::<ObstacleArray>("/world/truth").unwrap();
     assert_eq!(truth.first().unwrap().msg.step, 0);
     // Receive times are log times, in order; the frames match the summary's.

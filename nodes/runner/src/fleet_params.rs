@@ -63,7 +63,9 @@ pub struct SteppingParams {
     /// `stepping.wait_for_recorder`: `sensing_sim` starts step 0 only once the
     /// recorder's handshake topic `/hcas/recording` has a subscriber (`hcas launch`
     /// sets it when it records: its recorder subscribes the handshake once it hears
-    /// every topic, so no step is missed). Other nodes ignore it.
+    /// every topic, so no step is missed), and after the final state it exits only
+    /// once the recorder answers on `/hcas/recorded` that it holds every topic up to
+    /// that step (at most `timeout_s` later). Other nodes ignore it.
     pub wait_for_recorder: bool,
 }
 
