@@ -26,7 +26,9 @@
 //! keeps it (without this, tracking flew every other step and the layers
 //! alternated cycle by cycle). While a resolution is in force (the plan departs
 //! from the tracking roll-out by more than `resolution_deviation_m`), tracking
-//! must clear R_s + `conflict_margin_m` + `release_margin_m` to release a conflict.
+//! must clear R_s + `conflict_margin_m` + `release_margin_m` to release a conflict,
+//! and + `neighbour_release_margin_m` more for a neighbour UAV (whose own resolution
+//! reacts to this UAV's: releasing at the boundary made the pair's conflict flicker).
 //! Its region sets a flag: inner (Ω_i or a collision), middle (Ω_m), outer (Ω_o).
 //!
 //! **Early warning of moving objects** (a choice of this project): a neighbour UAV
@@ -80,6 +82,8 @@ pub struct DetectorParams {
     /// tracking keeps R_s + `conflict_margin_m` + this [m] (≥ 0): hysteresis, so
     /// the layers do not alternate step by step at the boundary.
     pub release_margin_m: f64,
+    /// Added to `release_margin_m` for a neighbour UAV [m] (≥ 0).
+    pub neighbour_release_margin_m: f64,
 }
 
 impl DetectorParams {
@@ -93,6 +97,8 @@ impl DetectorParams {
             early_range_m: p.non_negative("conflict_detector.early_range_m", "m")?,
             resolution_deviation_m: p.positive("conflict_detector.resolution_deviation_m", "m")?,
             release_margin_m: p.non_negative("conflict_detector.release_margin_m", "m")?,
+            neighbour_release_margin_m: p
+                .non_negative("conflict_detector.neighbour_release_margin_m", "m")?,
         })
     }
 }
@@ -176,12 +182,15 @@ pub fn detect(
         .iter()
         .zip(&tracking)
         .any(|(a, b)| (a - b).norm() > params.resolution_deviation_m);
-    let release = if resolving {
-        params.release_margin_m
-    } else {
-        0.0
+    // Separation that resuming tracking must keep from an object of `kind`.
+    let tracking_threshold = |kind: ObjectKind| {
+        let release = match (resolving, kind) {
+            (false, _) => 0.0,
+            (true, ObjectKind::Uav) => params.release_margin_m + params.neighbour_release_margin_m,
+            (true, _) => params.release_margin_m,
+        };
+        regions.radius_safe_m + params.conflict_margin_m + release
     };
-    let tracking_threshold = regions.radius_safe_m + params.conflict_margin_m + release;
     let plan_threshold = regions.radius_safe_m + params.plan_margin_m;
     // One object: `other(j)` is its predicted centre at step k + j.
     let assess = |id: u32,
@@ -222,11 +231,11 @@ pub fn detect(
             // The plan in force keeps clear: the middle layer keeps the conflict
             // while resuming tracking would still conflict.
             let on_tracking = min_along(&tracking);
-            return (on_tracking.0 <= tracking_threshold)
+            return (on_tracking.0 <= tracking_threshold(kind))
                 .then(|| make(Region::Middle, on_tracking));
         }
         let on_tracking = min_along(&tracking);
-        (on_tracking.0 <= tracking_threshold).then(|| make(region, on_tracking))
+        (on_tracking.0 <= tracking_threshold(kind)).then(|| make(region, on_tracking))
     };
     let mut conflicts = Vec::new();
 
@@ -326,6 +335,7 @@ mod tests {
         early_range_m: 0.0,
         resolution_deviation_m: 1.0,
         release_margin_m: 0.0,
+        neighbour_release_margin_m: 0.0,
     };
 
     /// A long loop whose bottom edge is the x axis, flown eastwards.
@@ -373,6 +383,16 @@ mod tests {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> ConflictStatus {
+        run_with_params(&PARAMS, own, plan, intents, detections)
+    }
+
+    fn run_with_params(
+        params: &DetectorParams,
+        own: UavState,
+        plan: &[UavState],
+        intents: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> ConflictStatus {
         let path = line();
         let predicted = straight(own, 60);
         let inputs = DetectorInputs {
@@ -385,7 +405,7 @@ mod tests {
             intents,
             detections,
         };
-        detect(&inputs, &PARAMS, &REGIONS, &VEHICLE)
+        detect(&inputs, params, &REGIONS, &VEHICLE)
     }
 
     #[test]
@@ -504,6 +524,41 @@ mod tests {
         assert!(s.middle && s.conflicts[0].region == Region::Middle, "{s:?}");
         // A plan that flies straight on fails: inner again.
         assert!(run_with_plan(own, &straight(own, 50), &[], &[building]).inner);
+    }
+
+    #[test]
+    fn a_resolution_in_force_keeps_a_neighbour_with_the_neighbour_release_margin() {
+        let own = UavState::new(0.0, 0.0, 0.0);
+        // A neighbour flying alongside 40 m to the left, and a building whose centre the
+        // tracking roll-out passes 40 m from: R_s + 10 m, clear of R_s + 5 m.
+        let neighbour = [intent(2, 100, UavState::new(0.0, 40.0, 0.0))];
+        let building = ObjectSnapshot {
+            id: 101,
+            kind: ObjectKind::Static,
+            position: Point2::new(20.0, 40.0),
+            velocity: Vector2::zeros(),
+            radius_m: 0.0,
+        };
+        // A resolution in force: the plan turns right, away from both.
+        let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
+        let detect_with = |neighbour_release_margin_m: f64, plan: &[UavState]| {
+            let params = DetectorParams {
+                neighbour_release_margin_m,
+                ..PARAMS
+            };
+            run_with_params(&params, own, plan, &neighbour, &[building])
+        };
+        // Without hysteresis both are released: tracking keeps R_s + 10 > R_s + 5.
+        assert!(!detect_with(0.0, &plan).any());
+        // With 10 m for neighbours the neighbour is kept (40 ≤ 30 + 5 + 10), as a middle
+        // conflict (the plan keeps clear); the building is still released.
+        let s = detect_with(10.0, &plan);
+        assert_eq!(s.conflicts.len(), 1, "{s:?}");
+        let c = s.conflicts[0];
+        assert_eq!((c.object_id, c.region), (2, Region::Middle));
+        assert!((c.predicted_min_distance_m - 40.0).abs() < 1e-6, "{c:?}");
+        // No resolution in force (tracking is flown): no hysteresis, no conflict.
+        assert!(!detect_with(10.0, &[]).any());
     }
 
     #[test]
