@@ -15,9 +15,10 @@
 //! Discovery stays on loopback unless `network` is set (`HCAS_DDS_NETWORK=all`
 //! in the nodes' environment). When the simulator has flown every step the other
 //! nodes get SIGINT (then SIGKILL after 5 s), and the simulator's summary is read.
-//! SIGINT or SIGTERM to the launcher stops every node the same way; the handlers are
-//! installed before the first node starts ([`hcas_ros::Shutdown`]: level-triggered, so
-//! a signal cannot slip between two polls; a second signal exits at once).
+//! SIGINT or SIGTERM to the launcher stops every node the same way; the two signal
+//! streams are created before the first node starts and live as long as the launch
+//! (a `tokio::signal::ctrl_c()` made afresh on each loop iteration lost a SIGINT that
+//! came between two polls).
 //! A node that exits before the simulator has finished ends a lockstep launch with an
 //! error naming it (the fleet would wait for it forever); in a realtime launch the run
 //! goes on without it — the arbiter falls back to the layers still answering — and the
@@ -37,11 +38,11 @@ use std::time::Duration;
 use anyhow::{anyhow, bail, Context, Result};
 use hcas_core::params::{overrides_file_text, ParamFile, ParamValue};
 use hcas_core::scenario::{ScenarioFile, SensingMode};
-use hcas_ros::{Shutdown, ShutdownReason};
 use hcas_runner::fleet_params::SteppingMode;
 use hcas_runner::FleetParams;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
+use tokio::signal::unix::{signal, Signal, SignalKind};
 
 use crate::recorder::{BagTarget, Recorder, RecorderConfig};
 use crate::summary::RunSummary;
@@ -126,8 +127,33 @@ pub struct Launch {
     pub lost: Vec<(String, std::process::ExitStatus)>,
     /// The recorder of [`start_recorded`].
     pub recorder: Option<Recorder>,
-    /// Set by SIGINT/SIGTERM to the launcher.
-    shutdown: Shutdown,
+    /// SIGINT/SIGTERM to the launcher.
+    signals: Signals,
+}
+
+/// The launcher's SIGINT and SIGTERM streams: registered when created, so a signal
+/// that arrives while no one is polling is kept for the next poll.
+struct Signals {
+    interrupt: Signal,
+    terminate: Signal,
+}
+
+impl Signals {
+    fn install() -> Result<Self> {
+        Ok(Self {
+            interrupt: signal(SignalKind::interrupt()).context("install the SIGINT handler")?,
+            terminate: signal(SignalKind::terminate()).context("install the SIGTERM handler")?,
+        })
+    }
+
+    /// Resolves at the next SIGINT or SIGTERM (or one that came since the last call):
+    /// the reason to stop.
+    async fn next(&mut self) -> anyhow::Error {
+        tokio::select! {
+            _ = self.interrupt.recv() => anyhow!("interrupted"),
+            _ = self.terminate.recv() => anyhow!("terminated (SIGTERM)"),
+        }
+    }
 }
 
 /// The node's fully qualified name.
@@ -141,7 +167,7 @@ pub fn node_fqn(uav: Option<u32>, kind: NodeKind) -> String {
 /// Checks the parameters against every node, writes the overrides file and starts
 /// every node (the simulator last).
 pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
-    let shutdown = Shutdown::install()?;
+    let signals = Signals::install()?;
     if !cfg.network && hcas_ros::loopback_multicast() == Some(false) {
         bail!("{}", hcas_ros::LOOPBACK_WITHOUT_MULTICAST);
     }
@@ -218,7 +244,7 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
         realtime: fleet.stepping.mode == SteppingMode::Realtime,
         lost: Vec::new(),
         recorder: None,
-        shutdown,
+        signals,
     })
 }
 
@@ -248,8 +274,6 @@ pub fn run_info(cfg: &LaunchConfig) -> Result<RunInfo> {
 /// [`start`], recording every topic into a new bag in `bag_dir` (see the module docs).
 /// Must run inside a tokio runtime.
 pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
-    // Before the recorder: a signal from now on stops the launch cleanly.
-    Shutdown::install()?;
     let info = run_info(cfg)?;
     let mut rc = RecorderConfig::fleet(
         BagTarget::Dir {
@@ -396,11 +420,7 @@ impl Launch {
                         self.lost.push((fqn, status));
                     }
                 }
-                reason = self.shutdown.wait() => break Err(match reason {
-                    ShutdownReason::Interrupt => anyhow!("interrupted"),
-                    ShutdownReason::Terminate => anyhow!("terminated (SIGTERM)"),
-                    ShutdownReason::Requested => anyhow!("stopped"),
-                }),
+                e = self.signals.next() => break Err(e),
             }
         };
         self.stop().await;

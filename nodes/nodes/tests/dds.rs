@@ -275,8 +275,9 @@ async fn realtime_arbiter_falls_back_when_the_dmpc_dies() {
             Err(_) => {}
         }
     }
-    let summary = run
+    let summary = tokio::time::timeout(Duration::from_secs(120), run)
         .await
+        .expect("the launch did not end within 120 s of the watch")
         .unwrap()
         .unwrap_or_else(|e| panic!("launch: {e:#}"));
     let (t_kill, k_kill) = killed_at.expect("the run reached step 100");
