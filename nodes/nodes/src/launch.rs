@@ -28,8 +28,10 @@
 //! `/hcas_recorder` ([`crate::recorder`]) in its own process, writing
 //! `<bag dir>/<scenario>-<seed>-<UTC>.mcap`; the nodes get
 //! `stepping.wait_for_recorder:=true`, so the simulator starts step 0 once the
-//! recorder hears every topic. The bag is finished when the run ends, and also when
-//! the launch fails or is stopped by SIGINT/SIGTERM.
+//! recorder hears every topic, and exits (after which the other nodes are stopped)
+//! only once the recorder holds every topic up to the final step (the end handshake
+//! of [`crate::recorder`]). The bag is finished when the run ends, and also when the
+//! launch fails or is stopped by SIGINT/SIGTERM.
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
