@@ -605,10 +605,17 @@ async fn record(
             tokio::select! {
                 _ = stop.wait_for(|s| *s) => break 'run true,
                 r = rx.recv() => if let Some(r) = r {
-                    let was_behind = end.as_ref().is_some_and(|e| !delivered.behind(time_ns(e), &publishers(&subs, &node)).is_empty());
-                    write(&mut bag, &mut delivered, r)?;
-                    if was_behind {
-                        answer(recorded.as_ref(), &delivered, end.as_ref(), &publishers(&subs, &node))?;
+                    match &end {
+                        None => write(&mut bag, &mut delivered, r)?,
+                        // After the end is announced: answer once this message completes it.
+                        Some(e) => {
+                            let counts = publishers(&subs, &node);
+                            let was_behind = !delivered.behind(time_ns(e), &counts).is_empty();
+                            write(&mut bag, &mut delivered, r)?;
+                            if was_behind {
+                                answer(recorded.as_ref(), &delivered, Some(e), &counts)?;
+                            }
+                        }
                     }
                 },
                 h = next_header(handshake.as_ref()) => {
