@@ -9,7 +9,7 @@
                                        # arbiter, and by path_planner and dmpc_controller (which layers exist)
     stepping:                          # how the DDS nodes step (the in-process runner is always lockstep)
       mode: lockstep                   # lockstep: each node waits for its inputs of step k | realtime: wall clock
-      timeout_s: 30.0                  # lockstep: an input missing this long is an error naming node, topic, step [s]
+      timeout_s: 30.0                  # lockstep: an input missing this long is an error naming node, topic, step; at start (both modes) sensing_sim's wait for the arbiters and the recorder [s]
       deadline_s: 0.05                 # realtime: the arbiter publishes cmd this long after state(k), with what answered [s]
       wait_for_recorder: false         # sensing_sim starts once the recorder subscribed /hcas/recording and exits once it answered the end on /hcas/recorded (hcas launch sets it when recording)
     uav:

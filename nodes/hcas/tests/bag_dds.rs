@@ -1,5 +1,6 @@
 //! `hcas launch` recording, stopped hard and soft (issue 7): a launcher killed with
-//! SIGKILL leaves a bag that `Bag::recover` reads up to its last second; one stopped
+//! SIGKILL leaves a bag that `Bag::recover` reads up to its last second, and its
+//! nodes stop by themselves (they get SIGINT when it dies); one stopped
 //! with SIGINT leaves a complete bag. These open DDS participants, so they are
 //! ignored by default and run inside the private network namespace:
 //!
@@ -89,6 +90,18 @@ impl Drop for Guard {
     }
 }
 
+/// Whether process `pid` exists and is not a zombie.
+fn running(pid: i32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            s.rsplit(')')
+                .next()
+                .map(|r| !r.trim_start().starts_with('Z'))
+        })
+        .unwrap_or(false)
+}
+
 fn kill(pid: i32, sig: i32) {
     // SAFETY: kill(2) on a process this test started.
     unsafe {
@@ -138,9 +151,21 @@ fn a_recorder_killed_with_sigkill_leaves_all_but_its_last_second() {
     let killed_at = wall_ns();
     kill(child.id() as i32, libc::SIGKILL);
     let _ = child.wait();
-    for p in nodes {
+    // The nodes get SIGINT when their launcher dies and stop by themselves.
+    let t = Instant::now();
+    let mut alive = nodes.clone();
+    while !alive.is_empty() && t.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(200));
+        alive.retain(|&p| running(p));
+    }
+    for &p in &nodes {
         kill(p, libc::SIGKILL);
     }
+    assert!(
+        alive.is_empty(),
+        "{} of 26 nodes still ran 30 s after their launcher was killed: {alive:?}",
+        alive.len()
+    );
     assert!(
         Bag::open(&path).is_err(),
         "a killed recording has no summary"

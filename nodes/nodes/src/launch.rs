@@ -173,14 +173,8 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
     if !cfg.network && hcas_ros::loopback_multicast() == Some(false) {
         bail!("{}", hcas_ros::LOOPBACK_WITHOUT_MULTICAST);
     }
-    let spec = ScenarioFile::load(&cfg.scenario_file)?;
-    let files = cfg
-        .params_files
-        .iter()
-        .map(|f| ParamFile::load(f))
-        .collect::<Result<Vec<_>, _>>()?;
     // The same resolution the in-process runner does: unknown keys, bad values.
-    let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
+    let (spec, fleet) = resolve(cfg)?;
     std::fs::create_dir_all(&cfg.work_dir)
         .with_context(|| format!("create {}", cfg.work_dir.display()))?;
     let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
@@ -252,16 +246,14 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
 
 /// The run parameters of a launch, as its bag's `hcas_run` record says them.
 pub fn run_info(cfg: &LaunchConfig) -> Result<RunInfo> {
-    let spec = ScenarioFile::load(&cfg.scenario_file)?;
-    let files = cfg
-        .params_files
-        .iter()
-        .map(|f| ParamFile::load(f))
-        .collect::<Result<Vec<_>, _>>()?;
-    let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
+    let (spec, fleet) = resolve(cfg)?;
+    Ok(run_info_of(cfg, &spec, &fleet))
+}
+
+fn run_info_of(cfg: &LaunchConfig, spec: &ScenarioFile, fleet: &FleetParams) -> RunInfo {
     let mut policies: Vec<&str> = fleet.uavs.iter().map(|u| u.policy.name()).collect();
     policies.dedup();
-    Ok(RunInfo {
+    RunInfo {
         scenario: spec.name.clone(),
         seed: cfg.seed.unwrap_or(spec.seed),
         policy: policies.join("/"),
@@ -270,13 +262,26 @@ pub fn run_info(cfg: &LaunchConfig) -> Result<RunInfo> {
         period_s: fleet.sim.vehicle.period_s,
         steps: cfg.steps.unwrap_or(spec.steps),
         uav_ids: spec.uav_ids(),
-    })
+    }
+}
+
+/// The scenario and the fleet's parameters of a launch.
+fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
+    let spec = ScenarioFile::load(&cfg.scenario_file)?;
+    let files = cfg
+        .params_files
+        .iter()
+        .map(|f| ParamFile::load(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
+    Ok((spec, fleet))
 }
 
 /// [`start`], recording every topic into a new bag in `bag_dir` (see the module docs).
 /// Must run inside a tokio runtime.
 pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
-    let info = run_info(cfg)?;
+    let (spec, fleet) = resolve(cfg)?;
+    let info = run_info_of(cfg, &spec, &fleet);
     let mut rc = RecorderConfig::fleet(
         BagTarget::Dir {
             dir: bag_dir.to_path_buf(),
@@ -286,6 +291,9 @@ pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
         info.clone(),
         &info.uav_ids,
     );
+    // The simulator waits `stepping.timeout_s` for the recorder: a topic without a
+    // publisher (a node skipped and not replaced) delays recording half of that.
+    rc.wait_timeout = Duration::from_secs_f64(fleet.stepping.timeout_s / 2.0);
     rc.domain_id = cfg.domain_id;
     rc.network = if cfg.network {
         Network::All
@@ -335,6 +343,25 @@ fn spawn(cfg: &LaunchConfig, kind: NodeKind, node_args: &[String], sim: bool) ->
     }
     if let Some(d) = cfg.domain_id {
         cmd.env("ROS_DOMAIN_ID", d.to_string());
+    }
+    // A launcher that dies without stopping its nodes (SIGKILL, a crash) must not leave
+    // the fleet flying on: each node gets SIGINT, its clean shutdown, when the thread
+    // that started it ends. Nodes are started from the launcher's async tasks, whose
+    // runtime threads live as long as the launch.
+    // SAFETY: the closure runs in the child between fork and exec and only calls
+    // async-signal-safe functions (prctl, getppid, kill).
+    let launcher = std::process::id() as libc::pid_t;
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGINT) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The launcher may have died before prctl took effect.
+            if libc::getppid() != launcher {
+                libc::kill(libc::getpid(), libc::SIGINT);
+            }
+            Ok(())
+        });
     }
     cmd.spawn()
         .with_context(|| format!("start node {} ({:?})", kind.name(), cfg.program))

@@ -314,7 +314,7 @@ struct Received {
 /// A subscription of any type.
 trait AnySubscription: Send + Sync {
     fn publisher_count(&self, node: &hcas_ros::ros2_client::Node) -> usize;
-    /// Resolves once a publisher is matched (ros2-client's match events; no polling).
+    /// Resolves once a publisher is matched ([`hcas_ros::until_matched`]).
     fn wait_publisher<'a>(
         &'a self,
         node: &'a hcas_ros::ros2_client::Node,
@@ -331,7 +331,11 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
         &'a self,
         node: &'a hcas_ros::ros2_client::Node,
     ) -> futures::future::BoxFuture<'a, ()> {
-        Box::pin(self.inner().wait_for_publisher(node))
+        Box::pin(hcas_ros::until_matched(
+            self.inner().wait_for_publisher(node),
+            || self.inner().get_publisher_count(node),
+            1,
+        ))
     }
 
     fn forward(&self, index: usize, tx: mpsc::UnboundedSender<Received>) -> JoinHandle<()> {

@@ -1,6 +1,9 @@
 //! The `sensing_sim` node: [`hcas_runner::sim::SimStage`] over DDS, for the whole
 //! fleet, from namespace `/`.
 //!
+//! It starts once every UAV's arbiter is matched on `/uav<i>/cmd` (and, with
+//! `stepping.wait_for_recorder`, a recorder on `/hcas/recording`): at most
+//! `stepping.timeout_s`, then an error naming the topics nobody publishes.
 //! Each step k it publishes `/clock` (k·T), `/world/truth`, and per UAV
 //! `/uav<i>/state` and `/uav<i>/detections`, then `/viz`; it advances to k+1 once
 //! it has every UAV's `/uav<i>/cmd` of k (lockstep; it resends step k every
@@ -92,9 +95,16 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    // Bounded like every lockstep input: a node that never shows up (a participant
+    // that was not discovered) is an error naming its topic, not a hang.
+    let give_up = TokioInstant::now() + Duration::from_secs_f64(p.stepping.timeout_s);
     for u in &io {
         tokio::select! {
             _ = node.wait_for_publishers(&u.cmd, 1) => {}
+            _ = tokio::time::sleep_until(give_up) => {
+                let missing: Vec<&str> = io.iter().filter(|u| u.cmd.inner().get_publisher_count(node.node()) == 0).map(|u| u.cmd.topic()).collect();
+                bail!("{}: no publisher on {} within {} s of start (stepping.timeout_s)", node.fully_qualified_name(), missing.join(", "), p.stepping.timeout_s);
+            }
             _ = shutdown.wait() => return finish(node, io).await,
         }
     }
@@ -112,6 +122,9 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
         );
         tokio::select! {
             _ = node.wait_for_subscribers(&h.recording, 1) => {}
+            _ = tokio::time::sleep(Duration::from_secs_f64(p.stepping.timeout_s)) => {
+                bail!("{}: no recorder subscribed {} within {} s (stepping.timeout_s; stepping.wait_for_recorder is set)", node.fully_qualified_name(), h.recording.topic(), p.stepping.timeout_s);
+            }
             _ = shutdown.wait() => return finish(node, io).await,
         }
         Some(h)
@@ -196,8 +209,15 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
         metrics.add(&f);
         frames.push(f);
         if progress {
-            println!("step {}", k + 1);
-            let _ = std::io::stdout().flush();
+            let mut out = std::io::stdout().lock();
+            if writeln!(out, "step {}", k + 1)
+                .and_then(|()| out.flush())
+                .is_err()
+            {
+                // The launcher reads this pipe; it is gone, and so is its SIGINT.
+                ros_warn!(log, "stdout closed (the launcher is gone): stopping");
+                return finish(node, io).await;
+            }
         }
     }
     let wall_s = started.elapsed().as_secs_f64();

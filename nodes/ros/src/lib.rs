@@ -56,7 +56,9 @@ pub use clock::{ClockPublisher, SimClock};
 pub use error::RosError;
 pub use logging::Logger;
 pub use names::{expand_name, NameError, Remap};
-pub use node::{loopback_multicast, Network, RosNode, RosNodeBuilder, LOOPBACK_WITHOUT_MULTICAST};
+pub use node::{
+    loopback_multicast, until_matched, Network, RosNode, RosNodeBuilder, LOOPBACK_WITHOUT_MULTICAST,
+};
 pub use parameters::{ParamClient, ParamParser};
 pub use shutdown::{Shutdown, ShutdownReason};
 pub use topic::{reliable, Publisher, Subscription};

@@ -33,6 +33,7 @@
 //!   Context last. Dropping a `RosNode` without calling it does the same without
 //!   waiting; call it, so the participant says goodbye before the process exits.
 
+use std::future::Future;
 use std::net::Ipv4Addr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -573,10 +574,12 @@ impl<P: Send + Sync + 'static> RosNode<P> {
     /// Waits until `publisher` is matched with at least `n` subscriptions.
     pub async fn wait_for_subscribers<M: RosMessage>(&self, publisher: &Publisher<M>, n: usize) {
         let node = self.node();
-        publisher.inner().wait_for_subscription(node).await;
-        while publisher.inner().get_subscription_count(node) < n {
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+        until_matched(
+            publisher.inner().wait_for_subscription(node),
+            || publisher.inner().get_subscription_count(node),
+            n,
+        )
+        .await;
     }
 
     /// Waits until `subscription` is matched with at least `n` publishers.
@@ -586,10 +589,12 @@ impl<P: Send + Sync + 'static> RosNode<P> {
         n: usize,
     ) {
         let node = self.node();
-        subscription.inner().wait_for_publisher(node).await;
-        while subscription.inner().get_publisher_count(node) < n {
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+        until_matched(
+            subscription.inner().wait_for_publisher(node),
+            || subscription.inner().get_publisher_count(node),
+            n,
+        )
+        .await;
     }
 
     /// Shuts the node down in the order DDS needs (see the module docs): the `/clock`
@@ -610,6 +615,27 @@ impl<P: Send + Sync + 'static> RosNode<P> {
     }
 }
 
+/// Resolves once `count()` reaches `n`. ros2-client's `wait` resolves on the graph
+/// event of a first match, but its event channel (8 deep) drops events while full,
+/// as at start-up when a fleet discovers itself: a waiter whose event was dropped
+/// never wakes although the endpoint is matched. So the count is also re-read every
+/// second (not more often: before a first match ros2-client logs each read as an
+/// error).
+pub async fn until_matched(wait: impl Future<Output = ()>, count: impl Fn() -> usize, n: usize) {
+    const RECHECK: Duration = Duration::from_secs(1);
+    tokio::pin!(wait);
+    let mut recheck = tokio::time::interval_at(tokio::time::Instant::now() + RECHECK, RECHECK);
+    loop {
+        tokio::select! {
+            _ = &mut wait => break,
+            _ = recheck.tick() => if count() >= n { return },
+        }
+    }
+    while count() < n {
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
 impl<P> Drop for RosNode<P> {
     fn drop(&mut self) {
         // Without `shutdown`: same order, without waiting. The clock task, the Spinner
@@ -621,5 +647,51 @@ impl<P> Drop for RosNode<P> {
         drop(self.node.take());
         drop(self.spinner.take());
         drop(self.context.take());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use super::*;
+
+    #[tokio::test]
+    async fn a_match_whose_event_was_lost_is_found_by_the_recheck() {
+        // The waiter never wakes (its event was dropped); the count says matched from
+        // its second read on, then 3 from its fourth.
+        let reads = AtomicUsize::new(0);
+        let count = || match reads.fetch_add(1, Ordering::SeqCst) {
+            0 => 0,
+            1 | 2 => 1,
+            _ => 3,
+        };
+        tokio::time::timeout(
+            Duration::from_secs(20),
+            until_matched(std::future::pending(), count, 3),
+        )
+        .await
+        .expect("until_matched did not resolve");
+        assert!(reads.load(Ordering::SeqCst) >= 4);
+    }
+
+    #[tokio::test]
+    async fn the_wait_resolving_hands_over_to_the_count() {
+        // The waiter resolves at once (a first match); `n` = 2 needs the count.
+        let reads = AtomicUsize::new(0);
+        let count = || {
+            if reads.fetch_add(1, Ordering::SeqCst) < 5 {
+                1
+            } else {
+                2
+            }
+        };
+        tokio::time::timeout(
+            Duration::from_secs(20),
+            until_matched(std::future::ready(()), count, 2),
+        )
+        .await
+        .expect("until_matched did not resolve");
+        assert_eq!(reads.load(Ordering::SeqCst), 6);
     }
 }

@@ -56,7 +56,8 @@ pub struct FleetParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SteppingParams {
     pub mode: SteppingMode,
-    /// Lockstep: an input of step k missing this long is an error [s].
+    /// Lockstep: an input of step k missing this long is an error; in both modes,
+    /// `sensing_sim`'s longest wait at start for the arbiters (and the recorder) [s].
     pub timeout_s: f64,
     /// Realtime: the arbiter's deadline after `state` of step k [s].
     pub deadline_s: f64,
