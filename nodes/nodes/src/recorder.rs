@@ -333,6 +333,7 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
     ) -> futures::future::BoxFuture<'a, ()> {
         Box::pin(hcas_ros::until_matched(
             self.inner().wait_for_publisher(node),
+            || self.discovered_publishers(node),
             || self.inner().get_publisher_count(node),
             1,
         ))

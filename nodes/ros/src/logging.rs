@@ -94,7 +94,7 @@ where
     }
 }
 
-/// Drops two ERRORs RustDDS logs although nothing is wrong:
+/// Drops the ERRORs RustDDS logs although nothing is wrong:
 /// - every hcas participant announces `rt/clock` with two types,
 ///   `builtin_interfaces/msg/Time` (ros2-client's Spinner reader, which cannot be
 ///   turned off) and `rosgraph_msgs/msg/Clock` (the node's own reader and
@@ -103,6 +103,9 @@ where
 ///   name alone, so it is harmless; any other inconsistent topic is still reported;
 /// - `leave_multicast_group: … No such device` when a participant closes on a
 ///   loopback without multicast: the group was never joined;
+/// - `Participant was updated, but DB does not have it. Strange.`: RustDDS's event
+///   loop handling the update of a peer that left in the meantime (when a launch
+///   ends and 26 participants go at once); there is nothing left to update;
 /// - once the node shuts down ([`shutting_down`]), `Cannot remove Writer/Reader …
 ///   TrySendError::Full`: RustDDS queues entity removals in a channel of 4 with a
 ///   20 ms timeout, which a busy machine overflows when a participant and all its
@@ -150,7 +153,9 @@ fn is_known_noise(message: &str) -> bool {
     // multicast), when the participant closes.
     let leave_unjoined =
         message.starts_with("leave_multicast_group:") && message.contains("code: 19,");
-    clock_types || leave_unjoined
+    // The update of a peer that has left since (see `KnownNoise`).
+    let departed = message == "Participant was updated, but DB does not have it. Strange.";
+    clock_types || leave_unjoined || departed
 }
 
 struct MessageText(String);
@@ -352,6 +357,10 @@ mod tests {
         assert!(!is_known_noise(
             r#"leave_multicast_group: Os { code: 1, kind: PermissionDenied, message: "x" }"#
         ));
+        assert!(is_known_noise(
+            "Participant was updated, but DB does not have it. Strange."
+        ));
+        assert!(!is_known_noise("Participant was updated"));
         assert!(is_shutdown_noise(
             "Cannot remove Reader GUID {0112 EntityId::P2P_BUILTIN_PARTICIPANT_MESSAGE_READER} : TrySendError::Full(..)"
         ));

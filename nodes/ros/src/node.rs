@@ -576,6 +576,7 @@ impl<P: Send + Sync + 'static> RosNode<P> {
         let node = self.node();
         until_matched(
             publisher.inner().wait_for_subscription(node),
+            || publisher.discovered_subscriptions(node),
             || publisher.inner().get_subscription_count(node),
             n,
         )
@@ -591,6 +592,7 @@ impl<P: Send + Sync + 'static> RosNode<P> {
         let node = self.node();
         until_matched(
             subscription.inner().wait_for_publisher(node),
+            || subscription.discovered_publishers(node),
             || subscription.inner().get_publisher_count(node),
             n,
         )
@@ -615,23 +617,37 @@ impl<P: Send + Sync + 'static> RosNode<P> {
     }
 }
 
-/// Resolves once `count()` reaches `n`. ros2-client's `wait` resolves on the graph
+/// Resolves once `matched()` reaches `n`. ros2-client's `wait` resolves on the graph
 /// event of a first match, but its event channel (8 deep) drops events while full,
 /// as at start-up when a fleet discovers itself: a waiter whose event was dropped
-/// never wakes although the endpoint is matched. So the count is also re-read every
-/// second (not more often: before a first match ros2-client logs each read as an
-/// error).
-pub async fn until_matched(wait: impl Future<Output = ()>, count: impl Fn() -> usize, n: usize) {
+/// never wakes although the endpoint is matched. So every second the match count is
+/// read as well — once `discovered()` (DDS discovery's count of the other side, e.g.
+/// [`crate::Subscription::discovered_publishers`]) has reached `n` for a second, by
+/// when a compatible endpoint is matched: before its first match ros2-client logs
+/// each read of the count as an error.
+pub async fn until_matched(
+    wait: impl Future<Output = ()>,
+    discovered: impl Fn() -> usize,
+    matched: impl Fn() -> usize,
+    n: usize,
+) {
     const RECHECK: Duration = Duration::from_secs(1);
     tokio::pin!(wait);
     let mut recheck = tokio::time::interval_at(tokio::time::Instant::now() + RECHECK, RECHECK);
+    let mut was_discovered = false;
     loop {
         tokio::select! {
             _ = &mut wait => break,
-            _ = recheck.tick() => if count() >= n { return },
+            _ = recheck.tick() => {
+                let now_discovered = discovered() >= n;
+                if was_discovered && now_discovered && matched() >= n {
+                    return;
+                }
+                was_discovered = now_discovered;
+            }
         }
     }
-    while count() < n {
+    while matched() < n {
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
@@ -658,28 +674,35 @@ mod tests {
 
     #[tokio::test]
     async fn a_match_whose_event_was_lost_is_found_by_the_recheck() {
-        // The waiter never wakes (its event was dropped); the count says matched from
-        // its second read on, then 3 from its fourth.
-        let reads = AtomicUsize::new(0);
-        let count = || match reads.fetch_add(1, Ordering::SeqCst) {
-            0 => 0,
-            1 | 2 => 1,
-            _ => 3,
+        // The waiter never wakes (its event was dropped). Discovery knows 3 endpoints
+        // from its second read on; the match count is read only a second after that.
+        let (discovered_reads, matched_reads) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        let discovered = || {
+            if discovered_reads.fetch_add(1, Ordering::SeqCst) == 0 {
+                0
+            } else {
+                3
+            }
+        };
+        let matched = || {
+            matched_reads.fetch_add(1, Ordering::SeqCst);
+            3
         };
         tokio::time::timeout(
             Duration::from_secs(20),
-            until_matched(std::future::pending(), count, 3),
+            until_matched(std::future::pending(), discovered, matched, 3),
         )
         .await
         .expect("until_matched did not resolve");
-        assert!(reads.load(Ordering::SeqCst) >= 4);
+        assert_eq!(discovered_reads.load(Ordering::SeqCst), 3);
+        assert_eq!(matched_reads.load(Ordering::SeqCst), 1);
     }
 
     #[tokio::test]
     async fn the_wait_resolving_hands_over_to_the_count() {
         // The waiter resolves at once (a first match); `n` = 2 needs the count.
         let reads = AtomicUsize::new(0);
-        let count = || {
+        let matched = || {
             if reads.fetch_add(1, Ordering::SeqCst) < 5 {
                 1
             } else {
@@ -688,7 +711,7 @@ mod tests {
         };
         tokio::time::timeout(
             Duration::from_secs(20),
-            until_matched(std::future::ready(()), count, 2),
+            until_matched(std::future::ready(()), || 2, matched, 2),
         )
         .await
         .expect("until_matched did not resolve");

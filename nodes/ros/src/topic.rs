@@ -98,6 +98,13 @@ impl<M: RosMessage> Publisher<M> {
             .map_err(|e| RosError::io(format!("publish {} on {}", M::TYPE_NAME, self.topic), e))
     }
 
+    /// Readers on this topic that DDS discovery knows (`node`: the node that created
+    /// it), matched or not yet. Unlike ros2-client's match count it can be read
+    /// before a first match, which ros2-client logs as an error.
+    pub fn discovered_subscriptions(&self, node: &ros2_client::Node) -> usize {
+        node.subscription_count(&self.topic)
+    }
+
     /// The ros2-client publisher, for what this wrapper does not offer.
     pub fn inner(&self) -> &ros2_client::Publisher<M> {
         &self.inner
@@ -169,6 +176,12 @@ impl<M: RosMessage> Subscription<M> {
         self.inner
             .async_stream()
             .map(move |r| r.map(|(m, _)| m).map_err(|e| self.read_error(e)))
+    }
+
+    /// Writers on this topic that DDS discovery knows (`node`: the node that created
+    /// it); see [`Publisher::discovered_subscriptions`].
+    pub fn discovered_publishers(&self, node: &ros2_client::Node) -> usize {
+        node.publisher_count(&self.topic)
     }
 
     /// The ros2-client subscription, for what this wrapper does not offer.
