@@ -346,8 +346,9 @@ fn spawn(cfg: &LaunchConfig, kind: NodeKind, node_args: &[String], sim: bool) ->
     }
     // A launcher that dies without stopping its nodes (SIGKILL, a crash) must not leave
     // the fleet flying on: each node gets SIGINT, its clean shutdown, when the thread
-    // that started it ends. Nodes are started from the launcher's async tasks, whose
-    // runtime threads live as long as the launch.
+    // that started it ends (Linux ties the parent-death signal to that thread).
+    // `start` spawns every node on the thread that calls it, which runs the launch
+    // (`hcas launch`: the main thread in `block_on`).
     // SAFETY: the closure runs in the child between fork and exec and only calls
     // async-signal-safe functions (prctl, getppid, kill).
     let launcher = std::process::id() as libc::pid_t;
