@@ -2,11 +2,11 @@
 //! Resolution") and the DMPC-only baseline, and the intent each UAV broadcasts.
 //!
 //! Policy `hierarchical` (inner > middle > outer > tracking):
-//! 1. inner flag → the reactive command; but when every Ω_i conflict is with a
-//!    neighbour UAV, the DMPC command first and the reactive one as its fallback
-//!    (both UAVs of the pair run the DMPC on each other's plans, which resolves
-//!    more than the geometric law pre-empting it: on the paper protocol 160
-//!    against 188 failures, deterministic sensing);
+//! 1. inner flag → the reactive command, whatever the threat (Algorithm 2). Until
+//!    2026-12-17 an Ω_i conflict with neighbour UAVs only went to the DMPC first
+//!    (it resolved more at the paper's R_i = 55 m: 160 against 188 failures then);
+//!    with the method's R_i at 70 m and the PLOS fix, the reactive layer first
+//!    halves the UAV–UAV failures (seeds 1–40: 22 → 6 deterministic);
 //! 2. middle flag (or inner, if the reactive layer had no answer) → the DMPC command;
 //! 3. outer flag → for a conflict with a MOVING object (a neighbour or a dynamic
 //!    obstacle) the DMPC command; otherwise, and for a replanned reference, the
@@ -104,17 +104,6 @@ fn moving_outer_conflict(status: &ConflictStatus) -> bool {
         .any(|c| c.region == Region::Outer && c.kind != ObjectKind::Static)
 }
 
-/// Whether every Ω_i conflict is with a neighbour UAV (cooperative: it runs the
-/// same DMPC and exchanges its plan).
-fn inner_uavs_only(status: &ConflictStatus) -> bool {
-    let mut inner = status
-        .conflicts
-        .iter()
-        .filter(|c| matches!(c.region, Region::Inner | Region::Collision));
-    inner.next().is_some_and(|c| c.kind == ObjectKind::Uav)
-        && inner.all(|c| c.kind == ObjectKind::Uav)
-}
-
 /// Picks the applied command.
 pub fn arbitrate(policy: Policy, status: &ConflictStatus, c: &Candidates) -> Decision {
     let tracking = || {
@@ -132,14 +121,11 @@ pub fn arbitrate(policy: Policy, status: &ConflictStatus, c: &Candidates) -> Dec
         Policy::Hierarchical => {
             let middle =
                 status.inner || status.middle || (status.outer && moving_outer_conflict(status));
-            if status.inner && !inner_uavs_only(status) {
+            if status.inner {
                 order.push(c.reactive);
             }
             if middle {
                 order.push(c.dmpc);
-            }
-            if status.inner && inner_uavs_only(status) {
-                order.push(c.reactive);
             }
         }
         Policy::DmpcOnly => {
@@ -273,7 +259,7 @@ mod tests {
     }
 
     #[test]
-    fn inner_conflicts_with_neighbours_only_go_to_the_dmpc_first() {
+    fn inner_conflicts_go_to_the_reactive_layer_first_whatever_the_threat() {
         use conflict_detector::Conflict;
         let conflict = |kind| Conflict {
             object_id: 1,
@@ -305,22 +291,18 @@ mod tests {
                 },
             )
         };
-        assert_eq!(pick(&[ObjectKind::Uav], true).command.layer, Layer::Dmpc);
-        let d = pick(&[ObjectKind::Uav], false);
-        assert_eq!(
-            (d.command.layer, d.selected, d.fallbacks),
-            (Layer::Reactive, Layer::Dmpc, 1)
-        );
-        assert_eq!(
-            pick(&[ObjectKind::Uav, ObjectKind::Dynamic], true)
-                .command
-                .layer,
-            Layer::Reactive
-        );
-        assert_eq!(
-            pick(&[ObjectKind::Static], true).command.layer,
-            Layer::Reactive
-        );
+        for kinds in [
+            &[ObjectKind::Uav][..],
+            &[ObjectKind::Uav, ObjectKind::Dynamic],
+            &[ObjectKind::Static],
+        ] {
+            let d = pick(kinds, true);
+            assert_eq!(
+                (d.command.layer, d.selected, d.fallbacks),
+                (Layer::Reactive, Layer::Reactive, 0),
+                "{kinds:?}"
+            );
+        }
     }
 
     #[test]

@@ -3,7 +3,11 @@
 //!
 //! For each object of O_aug = neighbours ∪ sensed objects:
 //! - its **region** by its current surface distance d (Ω_i, Ω_m, Ω_o; see
-//!   [`hcas_core::regions`]);
+//!   [`hcas_core::regions`]), Ω_i reaching out to the method's R_i,
+//!   `inner_radius_m` (70 m = R_m in `params/paper.yaml`, the paper's 55 m being
+//!   `regions.radius_inner_m`, which the sensing model's probability bands keep:
+//!   handing a threat to the reactive layer 15 m earlier is a choice of the
+//!   method, the sensor is the paper's);
 //! - its **predicted minimum distance** over the warning time τ_w: the UAV's own
 //!   predicted trajectory (the tracking roll-out, `cmd/track`) against the neighbour's
 //!   communicated intent of step k−1, or a constant-velocity prediction of a sensed
@@ -59,6 +63,11 @@ use nalgebra::Point2;
 /// Detector parameters (`conflict_detector.*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectorParams {
+    /// R_i of the method: the detector's Ω_i is R_s < d ≤ this, Ω_m this < d ≤ R_m
+    /// [m] (in (R_s, R_m]). It replaces `regions.radius_inner_m` (the paper's
+    /// 55 m) for the layers only: the sensing model's probability bands, and the
+    /// circles drawn, stay on `regions`.
+    pub inner_radius_m: f64,
     /// τ_w: how far ahead a collision makes a conflict [s] (> 0).
     pub warning_time_s: f64,
     /// Predicted separation below R_s + this is a conflict [m] (≥ 0).
@@ -88,7 +97,19 @@ pub struct DetectorParams {
 
 impl DetectorParams {
     pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        let regions = RegionParams::from_params(p)?;
+        let inner_radius_m = p.positive("conflict_detector.inner_radius_m", "m")?;
+        if inner_radius_m <= regions.radius_safe_m || inner_radius_m > regions.radius_middle_m {
+            return Err(p.invalid_relation(
+                "conflict_detector.inner_radius_m",
+                &format!(
+                    "in (regions.radius_safe_m, regions.radius_middle_m] = ({}, {}] [m]",
+                    regions.radius_safe_m, regions.radius_middle_m
+                ),
+            ));
+        }
         Ok(Self {
+            inner_radius_m,
             warning_time_s: p.positive("conflict_detector.warning_time_s", "s")?,
             conflict_margin_m: p.non_negative("conflict_detector.conflict_margin_m", "m")?,
             plan_margin_m: p.non_negative("conflict_detector.plan_margin_m", "m")?,
@@ -162,6 +183,11 @@ pub fn detect(
     regions: &RegionParams,
     vehicle: &VehicleParams,
 ) -> ConflictStatus {
+    // The layers' regions: Ω_i out to the method's R_i.
+    let regions = &RegionParams {
+        radius_inner_m: params.inner_radius_m,
+        ..*regions
+    };
     let period_s = vehicle.period_s;
     let steps = ((params.warning_time_s / period_s).round() as usize).max(1);
     // Own trajectories at k, k+1, …, k+τ_w/T: tracking, and the plan being flown.
@@ -327,6 +353,7 @@ mod tests {
         radius_detect_m: 100.0,
     };
     const PARAMS: DetectorParams = DetectorParams {
+        inner_radius_m: 55.0,
         warning_time_s: 5.0,
         conflict_margin_m: 5.0,
         plan_margin_m: 1.0,
@@ -432,6 +459,63 @@ mod tests {
             (c.time_to_min_s - 65.0 / 38.0).abs() < 1e-9,
             "{}",
             c.time_to_min_s
+        );
+    }
+
+    #[test]
+    fn the_inner_radius_parameter_moves_the_inner_region_only() {
+        // A head-on neighbour 60 m off: Ω_m at the paper's R_i = 55 m, Ω_i with the
+        // method's R_i at 65 m (judged on the plan in force: tracking, head-on).
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let other = [intent(
+            2,
+            100,
+            UavState::new(60.0, 0.0, std::f64::consts::PI),
+        )];
+        let paper = run(own, &other, &[]);
+        assert!(paper.middle && !paper.inner);
+        let wider = DetectorParams {
+            inner_radius_m: 65.0,
+            ..PARAMS
+        };
+        let s = run_with_params(&wider, own, &[], &other, &[]);
+        assert!(s.inner && !s.middle && !s.outer);
+        assert_eq!(s.conflicts[0].region, Region::Inner);
+        // 67 m is Ω_m either way; 75 m Ω_o either way.
+        for (x, region) in [(67.0, Region::Middle), (75.0, Region::Outer)] {
+            let other = [intent(2, 100, UavState::new(x, 0.0, std::f64::consts::PI))];
+            let s = run_with_params(&wider, own, &[], &other, &[]);
+            assert_eq!(s.conflicts[0].region, region, "{x} m");
+        }
+    }
+
+    #[test]
+    fn an_inner_radius_outside_the_safe_and_middle_radii_is_refused() {
+        use hcas_core::params::{ParamFile, ParamValue};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params/paper.yaml");
+        let file = ParamFile::load(&path).unwrap();
+        let mut p = ParamSet::resolve(&[file], "/uav1/conflict_detector");
+        assert!(DetectorParams::from_params(&p).is_ok());
+        for bad in [30.0, 70.5] {
+            p.set(
+                "conflict_detector.inner_radius_m",
+                ParamValue::Double(bad),
+                "-p",
+            );
+            let e = DetectorParams::from_params(&p).unwrap_err().to_string();
+            assert!(
+                e.contains("conflict_detector.inner_radius_m") && e.contains("(30, 70]"),
+                "{e}"
+            );
+        }
+        p.set(
+            "conflict_detector.inner_radius_m",
+            ParamValue::Double(70.0),
+            "-p",
+        );
+        assert_eq!(
+            DetectorParams::from_params(&p).unwrap().inner_radius_m,
+            70.0
         );
     }
 

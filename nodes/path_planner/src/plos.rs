@@ -7,8 +7,16 @@
 //!        (signed, + left of the path direction)
 //! q      the virtual target: the path point at arc length s + δ (δ = lookahead_m)
 //! ψ_d    line-of-sight angle from the UAV to q
-//! u      = sat( k₁·wrap(ψ_d − ψ) − k₂·e ),  |u| ≤ ω_max
+//! u      = sat( k₁·wrap(ψ_d − ψ) − sat_c(k₂·e) ),  |u| ≤ ω_max,  c = k₁·π/4
 //! ```
+//!
+//! The cross-track pull is bounded by c = k₁·π/4 (a choice of this project): it
+//! can then balance a heading error of at most 45° from the line of sight, which
+//! still closes on the path. Unbounded, far off the path it balances errors
+//! beyond 90°: a UAV pushed 100 m off its path, heading back along it, held
+//! k₁·111° against k₂·100 m and flew backwards, parallel to its path (seen in the
+//! paper scenario after an avoidance manoeuvre inside a corner: 800 m of path
+//! flown twice). The bound only acts beyond |e| = c/k₂ (39 m at the defaults).
 //!
 //! `k₁ = heading_gain_per_s` turns the heading error into a rate; `k₂ =
 //! cross_track_gain_rad_per_m_s` adds a direct pull onto the path. On a circle of
@@ -16,6 +24,8 @@
 //! `e ≈ (V/R − k₁δ/(2R)) / (k₁/δ + k₂ + V/R²)`, which vanishes for δ = 2V/k₁; the
 //! defaults in `params/paper.yaml` sit there. Linearised on a straight line, the
 //! error obeys `ë + k₁ė + V(k₁/δ + k₂)e = 0`.
+
+use std::f64::consts::FRAC_PI_4;
 
 use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::params::{ParamError, ParamSet};
@@ -73,9 +83,10 @@ pub fn heading_rate(
     let target = path.point_at(proj.s_m + gains.lookahead_m);
     let los = (target.y - state.y).atan2(target.x - state.x);
     let error = hcas_core::angle::wrap_angle(los - state.heading);
-    vehicle.saturate(
-        gains.heading_gain_per_s * error - gains.cross_track_gain_rad_per_m_s * proj.cross_track_m,
-    )
+    let pull_bound = gains.heading_gain_per_s * FRAC_PI_4;
+    let pull =
+        (gains.cross_track_gain_rad_per_m_s * proj.cross_track_m).clamp(-pull_bound, pull_bound);
+    vehicle.saturate(gains.heading_gain_per_s * error - pull)
 }
 
 /// The command now and its roll-out over the prediction horizon.
@@ -128,6 +139,17 @@ mod tests {
         ClosedPath::from_polygon(&v, VEHICLE.step_length_m()).unwrap()
     }
 
+    /// A 20 km long loop whose bottom edge, the line y = 0, is flown towards +x.
+    fn long_loop() -> ClosedPath {
+        let v = [
+            [-10_000.0, 0.0],
+            [10_000.0, 0.0],
+            [10_000.0, 1000.0],
+            [-10_000.0, 1000.0],
+        ];
+        ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap()
+    }
+
     /// Flies `steps`, returns the max |e| over the last `tail` steps and the max |u|.
     fn fly(path: &ClosedPath, start: UavState, steps: usize, tail: usize) -> (f64, f64) {
         let mut s = start;
@@ -145,17 +167,30 @@ mod tests {
 
     #[test]
     fn converges_onto_a_straight_line() {
-        // A 20 km long loop: the bottom edge y = 0 is the straight line; start 40 m off, 30° off.
-        let v = [
-            [-10_000.0, 0.0],
-            [10_000.0, 0.0],
-            [10_000.0, 1000.0],
-            [-10_000.0, 1000.0],
-        ];
-        let path = ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap();
+        // Start 40 m off the bottom edge, 30° off its direction.
+        let path = long_loop();
         let (e, u) = fly(&path, UavState::new(-9_000.0, -40.0, 0.5), 3000, 1000);
         assert!(e < 1.0, "steady-state cross-track {e} m");
         assert!(u <= VEHICLE.max_heading_rate_rad_s + 1e-12);
+    }
+
+    #[test]
+    fn turns_back_onto_the_path_from_far_off_and_flying_the_wrong_way() {
+        // 100 m left of the straight bottom edge (flown towards +x), heading −x: the
+        // unbounded cross-track pull (k₂·e = 2 rad/s) would balance the heading
+        // term (k₁·111° ≈ 1.94 rad/s) and the UAV would fly on backwards, parallel
+        // to its path, for ever.
+        let path = long_loop();
+        let mut s = UavState::new(0.0, 100.0, PI);
+        for _ in 0..600 {
+            let u = heading_rate(&s, &path, &GAINS, &VEHICLE);
+            assert!(u.abs() <= VEHICLE.max_heading_rate_rad_s + 1e-12 && u.is_finite());
+            s = VEHICLE.step(&s, u);
+        }
+        // After 60 s: on the path, flying along it.
+        let proj = path.project(&s.position());
+        assert!(proj.cross_track_m.abs() < 1.0, "{s:?}");
+        assert!(s.heading.abs() < 0.05 && s.y.abs() < 1.0, "{s:?}");
     }
 
     #[test]
