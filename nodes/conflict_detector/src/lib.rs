@@ -25,10 +25,15 @@
 //! failing?", so the reactive guard, the last guarantee, takes over from a middle
 //! layer whose plan still keeps clear only when that plan is about to fail. With
 //! no plan in force (or while tracking) the two are the same trajectory.
-//! An object in Ω_i whose plan in force keeps clear but to which resuming
+//! An obstacle in Ω_i whose plan in force keeps clear but to which resuming
 //! tracking would conflict is reported as a **middle** conflict: the middle layer
 //! keeps it (without this, tracking flew every other step and the layers
-//! alternated cycle by cycle). While a resolution is in force (the plan departs
+//! alternated cycle by cycle). A **neighbour** UAV in that case stays an
+//! **inner** conflict: the reactive layer keeps the pair to the end of the
+//! encounter. Handed back to the DMPC, the two UAVs' plans, each solved against
+//! the other's plan of k−1, flipped sides from step to step (±ω_max) and the
+//! reactive layer took over again later and closer (100 seeds, deterministic:
+//! UAV–UAV failures 14 → 8 with this alone). While a resolution is in force (the plan departs
 //! from the tracking roll-out by more than `resolution_deviation_m`), tracking
 //! must clear R_s + `conflict_margin_m` + `release_margin_m` to release a conflict,
 //! and + `neighbour_release_margin_m` more for a neighbour UAV (whose own resolution
@@ -254,11 +259,16 @@ pub fn detect(
             if region == Region::Collision || on_plan.0 <= plan_threshold {
                 return Some(make(region, on_plan));
             }
-            // The plan in force keeps clear: the middle layer keeps the conflict
-            // while resuming tracking would still conflict.
+            // The plan in force keeps clear: while resuming tracking would still
+            // conflict, the middle layer keeps an obstacle, the inner layer a
+            // neighbour (see the crate doc).
             let on_tracking = min_along(&tracking);
-            return (on_tracking.0 <= tracking_threshold(kind))
-                .then(|| make(Region::Middle, on_tracking));
+            let keep = if kind == ObjectKind::Uav {
+                Region::Inner
+            } else {
+                Region::Middle
+            };
+            return (on_tracking.0 <= tracking_threshold(kind)).then(|| make(keep, on_tracking));
         }
         let on_tracking = min_along(&tracking);
         (on_tracking.0 <= tracking_threshold(kind)).then(|| make(region, on_tracking))
@@ -606,6 +616,19 @@ mod tests {
         assert!(!s.inner, "{s:?}");
         // ... but resuming tracking would still conflict: the middle layer keeps it.
         assert!(s.middle && s.conflicts[0].region == Region::Middle, "{s:?}");
+        // A neighbour flying the same line as the building stays an inner conflict:
+        // the reactive layer keeps a pair to the end of the encounter.
+        let neighbour = [intent(
+            2,
+            100,
+            UavState::new(40.0, 30.0, std::f64::consts::PI),
+        )];
+        let n = run_with_plan(own, &plan, &neighbour, &[]);
+        assert!(n.inner && !n.middle, "{n:?}");
+        assert_eq!(
+            (n.conflicts[0].object_id, n.conflicts[0].region),
+            (2, Region::Inner)
+        );
         // A plan that flies straight on fails: inner again.
         assert!(run_with_plan(own, &straight(own, 50), &[], &[building]).inner);
     }
@@ -634,12 +657,14 @@ mod tests {
         };
         // Without hysteresis both are released: tracking keeps R_s + 10 > R_s + 5.
         assert!(!detect_with(0.0, &plan).any());
-        // With 10 m for neighbours the neighbour is kept (40 ≤ 30 + 5 + 10), as a middle
-        // conflict (the plan keeps clear); the building is still released.
+        // With 10 m for neighbours the neighbour is kept (40 ≤ 30 + 5 + 10), as an
+        // inner conflict although the plan keeps clear (a neighbour stays with the
+        // reactive layer); the building is still released.
         let s = detect_with(10.0, &plan);
         assert_eq!(s.conflicts.len(), 1, "{s:?}");
         let c = s.conflicts[0];
-        assert_eq!((c.object_id, c.region), (2, Region::Middle));
+        assert_eq!((c.object_id, c.region), (2, Region::Inner));
+        assert!(s.inner && !s.middle, "{s:?}");
         assert!((c.predicted_min_distance_m - 40.0).abs() < 1e-6, "{c:?}");
         // No resolution in force (tracking is flown): no hysteresis, no conflict.
         assert!(!detect_with(10.0, &[]).any());

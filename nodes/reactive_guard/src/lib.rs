@@ -25,9 +25,17 @@
 //!    (earliest predicted minimum distance). The law applied to the most imminent
 //!    one gives the **preferred** command.
 //! 2. Every known object is checked, not only those in conflict: every neighbour
-//!    along its intent and every sensed object (static, or dynamic at constant
-//!    velocity), so a manoeuvre never turns into a building or a second UAV that
-//!    is not (yet) a conflict.
+//!    and every sensed object (static, or dynamic), so a manoeuvre never turns
+//!    into a building or a second UAV that is not (yet) a conflict. Moving objects
+//!    are predicted at constant velocity, **neighbours included**: their position
+//!    and velocity at k come from their intent, the rest of the intent is not
+//!    used. A neighbour's intent is its own plan of k−1, in Ω_i its reactive plan,
+//!    chosen against this UAV's plan of k−2: scoring against it made the two UAVs
+//!    of a pair answer each other's last answer and both flip ±ω_max every step
+//!    while closing (seed 54, probabilistic, steps 603–614: 1 m predicted, a
+//!    collision). At constant velocity the prediction does not depend on what the
+//!    other chose, as in the paper's law, which uses the current P_ij and v_ij
+//!    only; both UAVs of a head-on pair then see mirror images and turn right.
 //! 3. Candidates: the preferred command held for `lookahead_s`, and turns at
 //!    ±ω_max and ±ω_max/2 held for j·`hold_step_s` (j = 1, 2, … up to
 //!    `lookahead_s`) and then flown straight. Each is scored by its smallest
@@ -129,16 +137,20 @@ pub fn law(
 }
 
 impl Threat {
-    /// A neighbour along its intent, `samples` positions from step `step` on.
-    fn neighbour(i: &Intent, step: u64, samples: usize) -> Self {
+    /// A neighbour at constant velocity: its position and velocity at step `step`
+    /// from its intent, `samples` positions `period_s` apart (see the crate doc,
+    /// rule 2, for why not along its intent).
+    fn neighbour(i: &Intent, step: u64, samples: usize, period_s: f64) -> Self {
+        let position = i.position_at(step);
+        let velocity = i.velocity_at(step);
         Threat {
             id: i.uav_id,
             kind: ObjectKind::Uav,
             radius_m: 0.0,
-            track: (0..samples as u64)
-                .map(|j| i.position_at(step + j))
+            track: (0..samples)
+                .map(|j| position + velocity * (j as f64 * period_s))
                 .collect(),
-            velocity: i.velocity_at(step),
+            velocity,
         }
     }
 
@@ -171,7 +183,7 @@ pub fn threats(
             ObjectKind::Uav => intents
                 .iter()
                 .find(|i| i.uav_id == c.object_id)
-                .map(|i| Threat::neighbour(i, step, samples)),
+                .map(|i| Threat::neighbour(i, step, samples, period_s)),
             _ => detections
                 .iter()
                 .find(|o| o.id == c.object_id)
@@ -188,7 +200,9 @@ fn everything(
     samples: usize,
     period_s: f64,
 ) -> Vec<Threat> {
-    let neighbours = intents.iter().map(|i| Threat::neighbour(i, step, samples));
+    let neighbours = intents
+        .iter()
+        .map(|i| Threat::neighbour(i, step, samples, period_s));
     let objects = detections
         .iter()
         .map(|o| Threat::object(o, samples, period_s));
@@ -576,6 +590,157 @@ mod tests {
         assert!(closest(&left) > 30.0, "{}", closest(&left));
         for c in [&left, &right] {
             assert!(c.controls.iter().all(|u| u.abs() <= 0.6 && u.is_finite()));
+        }
+    }
+
+    /// The intent UAV `id` sends at step k after choosing `c` in state `state`.
+    fn intent_of(id: u32, k: u64, state: UavState, c: &ReactiveCommand) -> Intent {
+        Intent {
+            uav_id: id,
+            step: k,
+            layer: hcas_core::Layer::Reactive,
+            dt_s: VEHICLE.period_s,
+            speed_m_s: VEHICLE.speed_m_s,
+            state,
+            predicted: c.predicted.clone(),
+            controls: c.controls.clone(),
+        }
+    }
+
+    /// Two UAVs closing head-on, 8 m abreast, both flown by this layer in closed
+    /// loop with intents exchanged at k−1 (as the runner does) from 66 m (Ω_i) on.
+    /// Returns the smallest centre distance and each UAV's commands.
+    fn fly_reactive_pair(mut states: [UavState; 2], turning: [f64; 2]) -> (f64, [Vec<f64>; 2]) {
+        let ids = [1u32, 2];
+        // At step 0 both were tracking: straight on.
+        let mut intents: Vec<Intent> = (0..2)
+            .map(|i| Intent {
+                uav_id: ids[i],
+                step: 0,
+                layer: hcas_core::Layer::Dmpc,
+                dt_s: VEHICLE.period_s,
+                speed_m_s: VEHICLE.speed_m_s,
+                state: states[i],
+                predicted: VEHICLE.rollout(&states[i], &[turning[i]; 30]),
+                controls: vec![turning[i]; 30],
+            })
+            .collect();
+        for (s, u) in states.iter_mut().zip(turning) {
+            *s = VEHICLE.step(s, u);
+        }
+        let mut last = turning.map(Some);
+        let mut commands = [Vec::new(), Vec::new()];
+        let mut min_d = f64::INFINITY;
+        for k in 1..60u64 {
+            let mut next = Vec::new();
+            for i in 0..2 {
+                let other = 1 - i;
+                let status = ConflictStatus {
+                    inner: true,
+                    conflicts: vec![conflict(ids[other], ObjectKind::Uav, Region::Inner, 1.0)],
+                    ..Default::default()
+                };
+                let theirs: Vec<Intent> = intents
+                    .iter()
+                    .filter(|n| n.uav_id != ids[i])
+                    .cloned()
+                    .collect();
+                let c = command(
+                    k,
+                    &states[i],
+                    last[i],
+                    &status,
+                    &theirs,
+                    &[],
+                    &PARAMS,
+                    &VEHICLE,
+                    &REGIONS,
+                );
+                assert!(c.heading_rate_rad_s.abs() <= 0.6 && c.heading_rate_rad_s.is_finite());
+                next.push(intent_of(ids[i], k, states[i], &c));
+                commands[i].push(c.heading_rate_rad_s);
+                last[i] = Some(c.heading_rate_rad_s);
+            }
+            for i in 0..2 {
+                states[i] = VEHICLE.step(&states[i], commands[i][commands[i].len() - 1]);
+            }
+            intents = next;
+            min_d = min_d.min((states[0].position() - states[1].position()).norm());
+        }
+        (min_d, commands)
+    }
+
+    #[test]
+    fn a_reactive_pair_commits_instead_of_answering_each_others_last_answer() {
+        // The intents the two read are each other's reactive plans of k−1. Scored
+        // along them, each answered the other's last answer: both flipped ±ω_max
+        // step by step and closed to a collision. At constant velocity each commits
+        // to one turn (at most one change of sign), the two turn the same way round
+        // (mirror images) and the pair keeps R_s.
+        let (min_d, commands) = fly_reactive_pair(
+            [
+                UavState::new(67.0, -22.0, PI),
+                UavState::new(0.0, 0.0, -0.6),
+            ],
+            [0.6, -0.6],
+        );
+        for c in &commands {
+            let flips = c.windows(2).filter(|w| w[0] * w[1] < 0.0).count();
+            assert!(flips <= 1, "{flips} sign changes: {c:?}");
+        }
+        assert!(commands[0][0] * commands[1][0] > 0.0, "{commands:?}");
+        assert!(min_d > REGIONS.radius_safe_m, "{min_d}");
+    }
+
+    #[test]
+    fn a_neighbours_announced_turn_does_not_change_the_answer() {
+        // A neighbour 60 m ahead, closing head-on, whose intent turns left or right
+        // (or flies straight): the layer predicts it at its velocity now, so its
+        // answer is the same whichever the neighbour announced.
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let them = UavState::new(60.0, 3.0, PI);
+        let status = ConflictStatus {
+            inner: true,
+            conflicts: vec![conflict(2, ObjectKind::Uav, Region::Inner, 1.0)],
+            ..Default::default()
+        };
+        let answer = |turn: f64| {
+            let plan = VEHICLE.rollout(&them, &[turn; 30]);
+            let intent = Intent {
+                uav_id: 2,
+                step: 99,
+                layer: hcas_core::Layer::Reactive,
+                dt_s: 0.1,
+                speed_m_s: 19.0,
+                state: them,
+                predicted: plan,
+                controls: vec![turn; 30],
+            };
+            command(
+                100,
+                &own,
+                None,
+                &status,
+                &[intent],
+                &[],
+                &PARAMS,
+                &VEHICLE,
+                &REGIONS,
+            )
+        };
+        // (Its velocity is that of the intent's first planned step, which the
+        // announced turn bends by 0.06 rad: the answers agree to within that.)
+        let straight = answer(0.0);
+        assert!(
+            straight.valid && straight.heading_rate_rad_s < 0.0,
+            "{straight:?}"
+        );
+        for turn in [-0.6, 0.6] {
+            let a = answer(turn).heading_rate_rad_s;
+            assert!(
+                (a - straight.heading_rate_rad_s).abs() < 0.05,
+                "{turn}: {a}"
+            );
         }
     }
 
