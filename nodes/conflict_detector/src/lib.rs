@@ -33,10 +33,12 @@
 //! encounter. Handed back to the DMPC, the two UAVs' plans, each solved against
 //! the other's plan of k−1, flipped sides from step to step (±ω_max) and the
 //! reactive layer took over again later and closer (100 seeds, deterministic:
-//! UAV–UAV failures 14 → 8 with this alone). While a resolution is in force (the plan departs
-//! from the tracking roll-out by more than `resolution_deviation_m`), tracking
-//! must clear R_s + `conflict_margin_m` + `release_margin_m` to release a conflict,
-//! and + `neighbour_release_margin_m` more for a neighbour UAV (whose own resolution
+//! UAV–UAV failures 14 → 8 with this alone).
+//!
+//! While a resolution is in force (the plan departs from the tracking roll-out by
+//! more than `resolution_deviation_m`), tracking must clear R_s +
+//! `conflict_margin_m` + `release_margin_m` to release a conflict, and +
+//! `neighbour_release_margin_m` more for a neighbour UAV (whose own resolution
 //! reacts to this UAV's: releasing at the boundary made the pair's conflict flicker).
 //! Its region sets a flag: inner (Ω_i or a collision), middle (Ω_m), outer (Ω_o).
 //!
@@ -349,6 +351,7 @@ mod tests {
     use super::*;
     use hcas_core::Layer;
     use nalgebra::Vector2;
+    use std::f64::consts::PI;
 
     const VEHICLE: VehicleParams = VehicleParams {
         speed_m_s: 19.0,
@@ -448,15 +451,7 @@ mod tests {
     #[test]
     fn head_on_neighbour_in_middle_region_is_a_middle_conflict() {
         let own = UavState::new(0.0, 0.0, 0.0);
-        let s = run(
-            own,
-            &[intent(
-                2,
-                100,
-                UavState::new(65.0, 0.0, std::f64::consts::PI),
-            )],
-            &[],
-        );
+        let s = run(own, &[intent(2, 100, UavState::new(65.0, 0.0, PI))], &[]);
         assert!(s.middle && !s.inner && !s.outer);
         let c = s.conflicts[0];
         assert_eq!(
@@ -477,11 +472,7 @@ mod tests {
         // A head-on neighbour 60 m off: Ω_m at the paper's R_i = 55 m, Ω_i with the
         // method's R_i at 65 m (judged on the plan in force: tracking, head-on).
         let own = UavState::new(0.0, 0.0, 0.0);
-        let other = [intent(
-            2,
-            100,
-            UavState::new(60.0, 0.0, std::f64::consts::PI),
-        )];
+        let other = [intent(2, 100, UavState::new(60.0, 0.0, PI))];
         let paper = run(own, &other, &[]);
         assert!(paper.middle && !paper.inner);
         let wider = DetectorParams {
@@ -493,7 +484,7 @@ mod tests {
         assert_eq!(s.conflicts[0].region, Region::Inner);
         // 67 m is Ω_m either way; 75 m Ω_o either way.
         for (x, region) in [(67.0, Region::Middle), (75.0, Region::Outer)] {
-            let other = [intent(2, 100, UavState::new(x, 0.0, std::f64::consts::PI))];
+            let other = [intent(2, 100, UavState::new(x, 0.0, PI))];
             let s = run_with_params(&wider, own, &[], &other, &[]);
             assert_eq!(s.conflicts[0].region, region, "{x} m");
         }
@@ -546,15 +537,7 @@ mod tests {
     #[test]
     fn collision_sets_inner_even_when_diverging() {
         let own = UavState::new(0.0, 0.0, 0.0);
-        let s = run(
-            own,
-            &[intent(
-                3,
-                100,
-                UavState::new(-20.0, 5.0, std::f64::consts::PI),
-            )],
-            &[],
-        );
+        let s = run(own, &[intent(3, 100, UavState::new(-20.0, 5.0, PI))], &[]);
         assert!(s.inner);
         assert_eq!(s.conflicts[0].region, Region::Collision);
     }
@@ -618,11 +601,7 @@ mod tests {
         assert!(s.middle && s.conflicts[0].region == Region::Middle, "{s:?}");
         // A neighbour flying the same line as the building stays an inner conflict:
         // the reactive layer keeps a pair to the end of the encounter.
-        let neighbour = [intent(
-            2,
-            100,
-            UavState::new(40.0, 30.0, std::f64::consts::PI),
-        )];
+        let neighbour = [intent(2, 100, UavState::new(40.0, 30.0, PI))];
         let n = run_with_plan(own, &plan, &neighbour, &[]);
         assert!(n.inner && !n.middle, "{n:?}");
         assert_eq!(
@@ -673,11 +652,7 @@ mod tests {
     #[test]
     fn moving_objects_predicted_to_conflict_are_outer_conflicts_within_the_early_range() {
         let own = UavState::new(0.0, 0.0, 0.0);
-        let neighbour = [intent(
-            2,
-            100,
-            UavState::new(150.0, 0.0, std::f64::consts::PI),
-        )];
+        let neighbour = [intent(2, 100, UavState::new(150.0, 0.0, PI))];
         let bird = ObjectSnapshot {
             id: 204,
             kind: ObjectKind::Dynamic,
@@ -725,26 +700,14 @@ mod tests {
         // Switched off (range ≤ R_o): nothing beyond R_o.
         assert!(!detect_with(&neighbour, &[bird, building], &PARAMS).any());
         // Beyond the range: nothing.
-        let far = [intent(
-            2,
-            100,
-            UavState::new(250.0, 0.0, std::f64::consts::PI),
-        )];
+        let far = [intent(2, 100, UavState::new(250.0, 0.0, PI))];
         assert!(!detect_with(&far, &[], &early).any());
     }
 
     #[test]
     fn objects_beyond_the_outer_region_raise_no_flag() {
         let own = UavState::new(0.0, 0.0, 0.0);
-        let s = run(
-            own,
-            &[intent(
-                2,
-                100,
-                UavState::new(95.0, 0.0, std::f64::consts::PI),
-            )],
-            &[],
-        );
+        let s = run(own, &[intent(2, 100, UavState::new(95.0, 0.0, PI))], &[]);
         assert!(!s.any());
     }
 }

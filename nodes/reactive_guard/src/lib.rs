@@ -32,8 +32,8 @@
 //!    used. A neighbour's intent is its own plan of k−1, in Ω_i its reactive plan,
 //!    chosen against this UAV's plan of k−2: scoring against it made the two UAVs
 //!    of a pair answer each other's last answer and both flip ±ω_max every step
-//!    while closing (seed 54, probabilistic, steps 603–614: 1 m predicted, a
-//!    collision). At constant velocity the prediction does not depend on what the
+//!    while closing (seed 54, probabilistic, steps 603–614, with the detector
+//!    keeping neighbours in Ω_i: 1 m predicted, a collision). At constant velocity the prediction does not depend on what the
 //!    other chose, as in the paper's law, which uses the current P_ij and v_ij
 //!    only; both UAVs of a head-on pair then see mirror images and turn right.
 //! 3. Candidates: the preferred command held for `lookahead_s`, and turns at
@@ -136,6 +136,19 @@ pub fn law(
     vehicle.saturate(rho * params.gain_per_s * (0.5 * cos.acos() - FRAC_PI_4))
 }
 
+/// Centre positions `samples` steps `period_s` apart from `position`, at constant
+/// `velocity`.
+fn constant_velocity_track(
+    position: Point2<f64>,
+    velocity: Vector2<f64>,
+    samples: usize,
+    period_s: f64,
+) -> Vec<Point2<f64>> {
+    (0..samples)
+        .map(|j| position + velocity * (j as f64 * period_s))
+        .collect()
+}
+
 impl Threat {
     /// A neighbour at constant velocity: its position and velocity at step `step`
     /// from its intent, `samples` positions `period_s` apart (see the crate doc,
@@ -147,9 +160,7 @@ impl Threat {
             id: i.uav_id,
             kind: ObjectKind::Uav,
             radius_m: 0.0,
-            track: (0..samples)
-                .map(|j| position + velocity * (j as f64 * period_s))
-                .collect(),
+            track: constant_velocity_track(position, velocity, samples, period_s),
             velocity,
         }
     }
@@ -160,9 +171,7 @@ impl Threat {
             id: o.id,
             kind: o.kind,
             radius_m: o.radius_m,
-            track: (0..samples)
-                .map(|j| o.position + o.velocity * (j as f64 * period_s))
-                .collect(),
+            track: constant_velocity_track(o.position, o.velocity, samples, period_s),
             velocity: o.velocity,
         }
     }
@@ -593,36 +602,42 @@ mod tests {
         }
     }
 
-    /// The intent UAV `id` sends at step k after choosing `c` in state `state`.
-    fn intent_of(id: u32, k: u64, state: UavState, c: &ReactiveCommand) -> Intent {
+    /// The intent UAV `id` sends at step k from `state`, flying `controls` (of
+    /// `layer`).
+    fn intent_of(
+        id: u32,
+        k: u64,
+        layer: hcas_core::Layer,
+        state: UavState,
+        controls: Vec<f64>,
+    ) -> Intent {
         Intent {
             uav_id: id,
             step: k,
-            layer: hcas_core::Layer::Reactive,
+            layer,
             dt_s: VEHICLE.period_s,
             speed_m_s: VEHICLE.speed_m_s,
             state,
-            predicted: c.predicted.clone(),
-            controls: c.controls.clone(),
+            predicted: VEHICLE.rollout(&state, &controls),
+            controls,
         }
     }
 
-    /// Two UAVs closing head-on, 8 m abreast, both flown by this layer in closed
-    /// loop with intents exchanged at k−1 (as the runner does) from 66 m (Ω_i) on.
-    /// Returns the smallest centre distance and each UAV's commands.
+    /// Two UAVs starting at `states` (step 0), each turning at `turning` under its
+    /// DMPC, then both flown by this layer in closed loop for 59 steps, with
+    /// intents exchanged at k−1 as the runner does. Returns the smallest centre
+    /// distance and each UAV's commands.
     fn fly_reactive_pair(mut states: [UavState; 2], turning: [f64; 2]) -> (f64, [Vec<f64>; 2]) {
         let ids = [1u32, 2];
-        // At step 0 both were tracking: straight on.
         let mut intents: Vec<Intent> = (0..2)
-            .map(|i| Intent {
-                uav_id: ids[i],
-                step: 0,
-                layer: hcas_core::Layer::Dmpc,
-                dt_s: VEHICLE.period_s,
-                speed_m_s: VEHICLE.speed_m_s,
-                state: states[i],
-                predicted: VEHICLE.rollout(&states[i], &[turning[i]; 30]),
-                controls: vec![turning[i]; 30],
+            .map(|i| {
+                intent_of(
+                    ids[i],
+                    0,
+                    hcas_core::Layer::Dmpc,
+                    states[i],
+                    vec![turning[i]; 30],
+                )
             })
             .collect();
         for (s, u) in states.iter_mut().zip(turning) {
@@ -657,7 +672,13 @@ mod tests {
                     &REGIONS,
                 );
                 assert!(c.heading_rate_rad_s.abs() <= 0.6 && c.heading_rate_rad_s.is_finite());
-                next.push(intent_of(ids[i], k, states[i], &c));
+                next.push(intent_of(
+                    ids[i],
+                    k,
+                    hcas_core::Layer::Reactive,
+                    states[i],
+                    c.controls.clone(),
+                ));
                 commands[i].push(c.heading_rate_rad_s);
                 last[i] = Some(c.heading_rate_rad_s);
             }
@@ -705,17 +726,7 @@ mod tests {
             ..Default::default()
         };
         let answer = |turn: f64| {
-            let plan = VEHICLE.rollout(&them, &[turn; 30]);
-            let intent = Intent {
-                uav_id: 2,
-                step: 99,
-                layer: hcas_core::Layer::Reactive,
-                dt_s: 0.1,
-                speed_m_s: 19.0,
-                state: them,
-                predicted: plan,
-                controls: vec![turn; 30],
-            };
+            let intent = intent_of(2, 99, hcas_core::Layer::Reactive, them, vec![turn; 30]);
             command(
                 100,
                 &own,
