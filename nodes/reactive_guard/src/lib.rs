@@ -42,11 +42,18 @@
 //!    predicted surface distance from every object over `lookahead_s` (the
 //!    closed-form closest approach between samples).
 //! 4. A candidate is **safe** when its score is at least R_s + `safe_margin_m`. The
-//!    preferred command is kept while it is safe. Otherwise the safe candidate
-//!    whose first command is closest to the command applied at k−1 wins (ties: the
-//!    shorter turn), so an engagement commits to one side instead of alternating
-//!    left and right as the most imminent threat changes; with no safe candidate,
-//!    the highest score wins (ties again to the one closest to the last command).
+//!    preferred command is kept while it is safe. Otherwise, when the most imminent
+//!    threat is a neighbour UAV, the safe candidates that turn the law's way win
+//!    over the others: θ is the same for both UAVs of a pair (P_ji = −P_ij,
+//!    v_ji = −v_ij), so the law turns both the same way round, and a UAV that
+//!    left its law for the other side undid its neighbour's manoeuvre (seeds 13
+//!    and 84, deterministic: one UAV turned with the law, the other, committed
+//!    to its last command, against it, and they passed at 29 m). Among those,
+//!    the one whose first command is closest to the command applied at k−1 wins
+//!    (ties: the shorter turn), so an engagement commits to one side instead of
+//!    alternating left and right as the most imminent threat changes; with no
+//!    safe candidate, the highest score wins (ties again to the law's side, then
+//!    to the one closest to the last command).
 //!
 //! Its answer is `valid = false` when there is no inner threat (nothing to do).
 
@@ -306,11 +313,19 @@ pub fn command(
         let w = vehicle.max_heading_rate_rad_s;
         let last = previous_rad_s.unwrap_or(preferred);
         let mut best = (law_candidate, law_score, law_predicted);
+        // Against a neighbour, the law's way round (rule 4).
+        let with_law = |c: &Candidate| primary.kind == ObjectKind::Uav && c.u * preferred > 0.0;
         let key = |c: &Candidate, d: f64| {
-            // Safe beats unsafe; among safe ones closeness to the last command, then
-            // the shorter turn; among unsafe ones the larger distance.
-            let capped = d.min(safe);
-            (capped, -(c.u - last).abs(), -(c.turn_steps as f64))
+            // Clear of R_s beats a predicted failure; then the law's way against a
+            // neighbour; then safe beats unsafe, then closeness to the last command,
+            // then the shorter turn; among unsafe ones the larger distance.
+            (
+                d.min(regions.radius_safe_m),
+                with_law(c),
+                d.min(safe),
+                -(c.u - last).abs(),
+                -(c.turn_steps as f64),
+            )
         };
         // Turns of hold, 2·hold, … steps, the last one cut to the lookahead.
         let turns = || {
@@ -711,6 +726,57 @@ mod tests {
         }
         assert!(commands[0][0] * commands[1][0] > 0.0, "{commands:?}");
         assert!(min_d > REGIONS.radius_safe_m, "{min_d}");
+    }
+
+    #[test]
+    fn against_a_neighbour_both_uavs_turn_the_laws_way_round_whatever_they_flew_before() {
+        // UAV 1 at the origin heading east, UAV 2 70 m away at a bearing of 50°
+        // heading −70°: θ = +5° for both (P_21 = −P_12, v_21 = −v_12), so the law
+        // turns both left. UAV 1's last command was a right turn at ω_max and
+        // UAV 2's a left one. The law held for 3 s is not safe, a left turn held
+        // for a while is, and a right turn is too: committed to its last command,
+        // UAV 1 would turn right while UAV 2 turns left.
+        let one = UavState::new(0.0, 0.0, 0.0);
+        let bearing = 50f64.to_radians();
+        let two = UavState::new(
+            70.0 * bearing.cos(),
+            70.0 * bearing.sin(),
+            -70f64.to_radians(),
+        );
+        let decide = |own: UavState, id: u32, other: UavState, other_id: u32, last: f64| {
+            let status = ConflictStatus {
+                inner: true,
+                conflicts: vec![conflict(other_id, ObjectKind::Uav, Region::Inner, 1.0)],
+                ..Default::default()
+            };
+            let theirs = intent_of(other_id, 0, hcas_core::Layer::Dmpc, other, vec![-last; 30]);
+            let c = command(
+                1,
+                &own,
+                Some(last),
+                &status,
+                &[theirs],
+                &[],
+                &PARAMS,
+                &VEHICLE,
+                &REGIONS,
+            );
+            assert!(c.valid && c.primary == Some(other_id), "UAV {id}: {c:?}");
+            c
+        };
+        let theta = {
+            let p_12 = two.position() - one.position();
+            let v_12 = one.velocity(19.0) - two.velocity(19.0);
+            p_12.perp(&v_12).atan2(p_12.dot(&v_12))
+        };
+        assert!((theta - 5f64.to_radians()).abs() < 0.01, "{theta}");
+        let c1 = decide(one, 1, two, 2, -0.6);
+        let c2 = decide(two, 2, one, 1, 0.6);
+        assert_eq!(c1.heading_rate_rad_s, 0.6, "{c1:?}");
+        assert!(c2.heading_rate_rad_s > 0.0, "{c2:?}");
+        for c in [&c1, &c2] {
+            assert!(c.controls.iter().all(|u| u.abs() <= 0.6 && u.is_finite()));
+        }
     }
 
     #[test]
