@@ -212,7 +212,15 @@ fn a_recorder_stopped_with_sigint_leaves_a_complete_bag() {
     let states = bag.decode::<UavState>("/uav1/state").unwrap();
     assert!(states.len() >= 30, "{}", states.len());
     assert!(bag.run_info().unwrap().is_some());
-    // An interrupted run: the report covers the steps it holds, read with recover.
+    // An interrupted run: the report covers the steps it holds, read with recover —
+    // every one: the simulator stopped first and the nodes lived until the recorder
+    // held every topic up to its last step, so no sample is missing, not even of the
+    // step it stopped at.
     let r = hcas_bag::report(&Bag::recover(&path).unwrap()).unwrap_or_else(|e| panic!("{e}"));
     assert!(!r.complete && r.frames >= 30, "{} frames", r.frames);
+    assert_eq!(
+        r.frames as usize,
+        states.len(),
+        "every recorded state is a complete frame"
+    );
 }

@@ -15,10 +15,12 @@
 //! Discovery stays on loopback unless `network` is set (`HCAS_DDS_NETWORK=all`
 //! in the nodes' environment). When the simulator has flown every step the other
 //! nodes get SIGINT (then SIGKILL after 5 s), and the simulator's summary is read.
-//! SIGINT or SIGTERM to the launcher stops every node the same way; the two signal
-//! streams are created before the first node starts and live as long as the launch
-//! (a `tokio::signal::ctrl_c()` made afresh on each loop iteration lost a SIGINT that
-//! came between two polls).
+//! SIGINT or SIGTERM to the launcher stops every node the same way (a recorded
+//! launch stops the simulator first, see [`Launch::stop`]); each node runs in a
+//! process group of its own, so Ctrl-C in a terminal reaches the launcher only. The
+//! two signal streams are created before the first node starts and live as long as
+//! the launch (a `tokio::signal::ctrl_c()` made afresh on each loop iteration lost a
+//! SIGINT that came between two polls).
 //! A node that exits before the simulator has finished ends a lockstep launch with an
 //! error naming it (the fleet would wait for it forever); in a realtime launch the run
 //! goes on without it — the arbiter falls back to the layers still answering — and the
@@ -47,6 +49,7 @@ use tokio::process::{Child, Command};
 use tokio::signal::unix::{signal, Signal, SignalKind};
 
 use crate::recorder::{BagTarget, Recorder, RecorderConfig};
+use crate::sensing_sim::STOP_DRAIN;
 use crate::summary::RunSummary;
 use crate::NodeKind;
 use hcas_bag::{BagSummary, RunInfo};
@@ -344,6 +347,9 @@ fn spawn(cfg: &LaunchConfig, kind: NodeKind, node_args: &[String], sim: bool) ->
     if let Some(d) = cfg.domain_id {
         cmd.env("ROS_DOMAIN_ID", d.to_string());
     }
+    // Each node in a process group of its own: Ctrl-C in a terminal interrupts the
+    // launcher alone, which stops the nodes in order (see `Launch::stop`).
+    cmd.process_group(0);
     // A launcher that dies without stopping its nodes (SIGKILL, a crash) must not leave
     // the fleet flying on: each node gets SIGINT, its clean shutdown, when the thread
     // that started it ends (Linux ties the parent-death signal to that thread).
@@ -468,8 +474,24 @@ impl Launch {
     }
 
     /// SIGINT to every node still running, SIGKILL after 5 s; returns once every node
-    /// has exited.
+    /// has exited. A recorded launch interrupts a simulator still running first and
+    /// the other nodes once it has exited: it waits for the recorder to hold every
+    /// topic up to the step it stopped at (at most [`STOP_DRAIN`]), and the nodes'
+    /// writers must live until then to repair a lost sample (a bag of an interrupted
+    /// launch once lacked `/uav4/cmd` of one step, later steps present).
     pub async fn stop(&mut self) {
+        if self.recorder.is_some() && matches!(self.sim.try_wait(), Ok(None)) {
+            interrupt(&self.sim);
+            let drained =
+                tokio::time::timeout(STOP_DRAIN + Duration::from_secs(5), self.sim.wait());
+            if drained.await.is_err() {
+                tracing::warn!(
+                    "sensing_sim still running {:?} after SIGINT: killing it",
+                    STOP_DRAIN + Duration::from_secs(5)
+                );
+                let _ = self.sim.kill().await;
+            }
+        }
         interrupt(&self.sim);
         for (_, c) in &self.nodes {
             interrupt(c);

@@ -13,7 +13,11 @@
 //! writes the run summary (`summary_file`) and exits — with
 //! `stepping.wait_for_recorder`, once the recorder has answered that it holds every
 //! topic up to step N (the end handshake of [`crate::recorder`]; its writers must live
-//! until then to repair lost samples).
+//! until then to repair lost samples). Stopped (SIGINT, SIGTERM) after step k was
+//! published, it announces that end instead, step k's, and waits for the answer at
+//! most [`STOP_DRAIN`]: `hcas launch`, stopped, interrupts the simulator first and
+//! the other nodes once it has exited, so the bag of an interrupted run holds every
+//! topic up to the step it stopped at.
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -41,6 +45,10 @@ use crate::viz::{fleet_markers, reference_marker, UavView};
 
 /// How often a lockstep step is resent while commands are missing.
 const RESEND: Duration = Duration::from_secs(1);
+
+/// How long a simulator stopped mid-run waits for the recorder's answer to the
+/// end it announces (see the module docs).
+pub const STOP_DRAIN: Duration = Duration::from_secs(5);
 
 struct UavIo {
     id: u32,
@@ -171,7 +179,12 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             }
             let wake = if lockstep { resend } else { tick };
             tokio::select! {
-                _ = shutdown.wait() => return finish(node, io).await,
+                _ = shutdown.wait() => {
+                    if let Some(h) = &handshake {
+                        h.drain(convert::step_time(k, period), &log).await;
+                    }
+                    return finish(node, io).await;
+                }
                 _ = tokio::time::sleep_until(wake) => {
                     if !lockstep {
                         break;
@@ -270,6 +283,24 @@ struct RecorderHandshake {
 }
 
 impl RecorderHandshake {
+    /// A run stopped after publishing the state of sim time `end`: announces that
+    /// end and waits for the recorder's answer, at most [`STOP_DRAIN`].
+    async fn drain(&self, end: Time, log: &hcas_ros::Logger) {
+        match tokio::time::timeout(STOP_DRAIN, self.wait_recorded(end)).await {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => ros_warn!(
+                log,
+                "stopped: the end handshake failed ({e}): the bag may miss the last samples"
+            ),
+            Err(_) => ros_warn!(
+                log,
+                "stopped: no answer on {} within {:?}: the bag may miss the last samples",
+                self.recorded.topic(),
+                STOP_DRAIN
+            ),
+        }
+    }
+
     /// Announces the run's end (the final state's sim time) every [`RESEND`] until the
     /// recorder answers that it holds every topic up to it.
     async fn wait_recorded(&self, end: Time) -> Result<()> {
