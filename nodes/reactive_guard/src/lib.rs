@@ -42,18 +42,18 @@
 //!    predicted surface distance from every object over `lookahead_s` (the
 //!    closed-form closest approach between samples).
 //! 4. A candidate is **safe** when its score is at least R_s + `safe_margin_m`. The
-//!    preferred command is kept while it is safe. Otherwise, when the most imminent
-//!    threat is a neighbour UAV, the safe candidates that turn the law's way win
-//!    over the others: θ is the same for both UAVs of a pair (P_ji = −P_ij,
-//!    v_ji = −v_ij), so the law turns both the same way round, and a UAV that
-//!    left its law for the other side undid its neighbour's manoeuvre (seeds 13
-//!    and 84, deterministic: one UAV turned with the law, the other, committed
-//!    to its last command, against it, and they passed at 29 m). Among those,
-//!    the one whose first command is closest to the command applied at k−1 wins
-//!    (ties: the shorter turn), so an engagement commits to one side instead of
-//!    alternating left and right as the most imminent threat changes; with no
-//!    safe candidate, the highest score wins (ties again to the law's side, then
-//!    to the one closest to the last command).
+//!    preferred command is kept while it is safe. Otherwise the candidates are
+//!    ranked by: predicted clear of R_s (score ≥ R_s) first; then, when the most
+//!    imminent threat is a neighbour UAV, those that turn the law's way (the sign
+//!    of the preferred command), safe or not; then safe before unsafe; then the
+//!    first command closest to the command applied at k−1, then the shorter turn;
+//!    among candidates not clear of R_s, the higher score. θ is the same for both
+//!    UAVs of a pair (P_ji = −P_ij, v_ji = −v_ij), so the law turns both the same
+//!    way round; a UAV that left its law for the side of its last command undid
+//!    its neighbour's manoeuvre (seeds 13 and 84, deterministic: one UAV turned
+//!    with the law, the other against it, and they passed at 29.2–29.8 m). The
+//!    commitment to the last command keeps an engagement on one side instead of
+//!    alternating left and right as the most imminent threat changes.
 //!
 //! Its answer is `valid = false` when there is no inner threat (nothing to do).
 
@@ -733,9 +733,12 @@ mod tests {
         // UAV 1 at the origin heading east, UAV 2 70 m away at a bearing of 50°
         // heading −70°: θ = +5° for both (P_21 = −P_12, v_21 = −v_12), so the law
         // turns both left. UAV 1's last command was a right turn at ω_max and
-        // UAV 2's a left one. The law held for 3 s is not safe, a left turn held
-        // for a while is, and a right turn is too: committed to its last command,
-        // UAV 1 would turn right while UAV 2 turns left.
+        // UAV 2's a left one. The law held for the lookahead is not safe (UAV 1
+        // does not answer with it); ranked by closeness to its last command, UAV 1
+        // turned right (−ω_max) while UAV 2 turned left. (Alone, this pair passes
+        // wider that way, 58 m against 41 m in closed loop: the rule is for the
+        // fleet's encounters, where the two turning against each other grazed —
+        // 100 seeds, UAV–UAV failures 12 / 12 → 2 / 6.)
         let one = UavState::new(0.0, 0.0, 0.0);
         let bearing = 50f64.to_radians();
         let two = UavState::new(
