@@ -482,13 +482,9 @@ impl Launch {
     pub async fn stop(&mut self) {
         if self.recorder.is_some() && matches!(self.sim.try_wait(), Ok(None)) {
             interrupt(&self.sim);
-            let drained =
-                tokio::time::timeout(STOP_DRAIN + Duration::from_secs(5), self.sim.wait());
-            if drained.await.is_err() {
-                tracing::warn!(
-                    "sensing_sim still running {:?} after SIGINT: killing it",
-                    STOP_DRAIN + Duration::from_secs(5)
-                );
+            let bound = STOP_DRAIN + Duration::from_secs(5);
+            if tokio::time::timeout(bound, self.sim.wait()).await.is_err() {
+                tracing::warn!("sensing_sim still running {bound:?} after SIGINT: killing it");
                 let _ = self.sim.kill().await;
             }
         }

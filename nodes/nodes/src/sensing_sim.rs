@@ -181,7 +181,10 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             tokio::select! {
                 _ = shutdown.wait() => {
                     if let Some(h) = &handshake {
-                        h.drain(convert::step_time(k, period), &log).await;
+                        let end = convert::step_time(k, period);
+                        if let Err(e) = h.wait_recorded_within(end, STOP_DRAIN, "stopped", &log).await {
+                            ros_warn!(log, "stopped: the end handshake failed ({e}): the bag may miss the last samples");
+                        }
                     }
                     return finish(node, io).await;
                 }
@@ -257,17 +260,10 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
     match &handshake {
         Some(h) => {
             let end = convert::step_time(p.steps, period);
+            let bound = Duration::from_secs_f64(p.stepping.timeout_s);
             tokio::select! {
-                r = h.wait_recorded(end) => r?,
+                r = h.wait_recorded_within(end, bound, "stepping.timeout_s", &log) => r?,
                 _ = shutdown.wait() => {}
-                _ = tokio::time::sleep(Duration::from_secs_f64(p.stepping.timeout_s)) => {
-                    ros_warn!(
-                        log,
-                        "no answer on {} within {} s (stepping.timeout_s): the bag may miss the last samples",
-                        h.recorded.topic(),
-                        p.stepping.timeout_s
-                    );
-                }
             }
         }
         // Let reliable writers deliver the last samples before the participant goes.
@@ -283,21 +279,26 @@ struct RecorderHandshake {
 }
 
 impl RecorderHandshake {
-    /// A run stopped after publishing the state of sim time `end`: announces that
-    /// end and waits for the recorder's answer, at most [`STOP_DRAIN`].
-    async fn drain(&self, end: Time, log: &hcas_ros::Logger) {
-        match tokio::time::timeout(STOP_DRAIN, self.wait_recorded(end)).await {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => ros_warn!(
-                log,
-                "stopped: the end handshake failed ({e}): the bag may miss the last samples"
-            ),
-            Err(_) => ros_warn!(
-                log,
-                "stopped: no answer on {} within {:?}: the bag may miss the last samples",
-                self.recorded.topic(),
-                STOP_DRAIN
-            ),
+    /// [`Self::wait_recorded`] for at most `bound` (`why`: what sets it, for the
+    /// warning logged when no answer came).
+    async fn wait_recorded_within(
+        &self,
+        end: Time,
+        bound: Duration,
+        why: &str,
+        log: &hcas_ros::Logger,
+    ) -> Result<()> {
+        match tokio::time::timeout(bound, self.wait_recorded(end)).await {
+            Ok(answered) => answered,
+            Err(_) => {
+                ros_warn!(
+                    log,
+                    "no answer on {} within {:?} ({why}): the bag may miss the last samples",
+                    self.recorded.topic(),
+                    bound
+                );
+                Ok(())
+            }
         }
     }
 

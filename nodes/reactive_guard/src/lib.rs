@@ -33,9 +33,10 @@
 //!    chosen against this UAV's plan of k−2: scoring against it made the two UAVs
 //!    of a pair answer each other's last answer and both flip ±ω_max every step
 //!    while closing (seed 54, probabilistic, steps 603–614, with the detector
-//!    keeping neighbours in Ω_i: 1 m predicted, a collision). At constant velocity the prediction does not depend on what the
-//!    other chose, as in the paper's law, which uses the current P_ij and v_ij
-//!    only; both UAVs of a head-on pair then see mirror images and turn right.
+//!    keeping neighbours in Ω_i: 1 m predicted, a collision). At constant velocity
+//!    the prediction does not depend on what the other chose, as in the paper's
+//!    law, which uses the current P_ij and v_ij only; both UAVs of a head-on pair
+//!    then see mirror images and turn right.
 //! 3. Candidates: the preferred command held for `lookahead_s`, and turns at
 //!    ±ω_max and ±ω_max/2 held for j·`hold_step_s` (j = 1, 2, … up to
 //!    `lookahead_s`) and then flown straight. Each is scored by its smallest
