@@ -125,6 +125,16 @@ def spin_while_running(ros, proc, timeout_s):
     return proc.returncode, output
 
 
+NODES = ("sensing_sim", "conflict_detector", "path_planner", "dmpc_controller", "reactive_guard", "arbiter")
+
+
+def node_errors(output):
+    """The lines in which a node reported the error it exited with (`<node>: <error>`,
+    see `hcas_nodes::node_main`), which a backtrace can push out of the output's tail."""
+    lines = [line for line in output.splitlines() if line.startswith(tuple(f"{n}: " for n in NODES))]
+    return "".join(f"{line}\n" for line in lines) + ("...\n" if lines else "")
+
+
 def run_launch(ros, domain_id, tmp_path, args, timeout_s, reset):
     """A lockstep launch to its end, with rclpy spinning. Once in the CI runs so far the
     fleet never finished discovery with an rclpy participant present (an input of step 0
@@ -138,7 +148,7 @@ def run_launch(ros, domain_id, tmp_path, args, timeout_s, reset):
             warnings.warn(f"discovery did not complete before step 0; launching again:\n{output[-2000:]}")
             reset()
             continue
-        pytest.fail(f"hcas launch failed ({code}):\n{output[-6000:]}")
+        pytest.fail(f"hcas launch failed ({code}):\n{node_errors(output)}{output[-6000:]}")
 
 
 def step_key(msg):
