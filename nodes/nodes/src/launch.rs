@@ -172,12 +172,30 @@ pub fn node_fqn(uav: Option<u32>, kind: NodeKind) -> String {
 /// Checks the parameters against every node, writes the overrides file and starts
 /// every node (the simulator last).
 pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
+    let (signals, spec, fleet) = prepare(cfg)?;
+    start_resolved(cfg, &spec, &fleet, signals)
+}
+
+/// What a launch does before it starts anything: installs the signal handlers,
+/// checks that DDS can discover on the network chosen, and loads the scenario and
+/// the fleet's parameters — the same resolution the in-process runner does
+/// (unknown keys, bad values), once.
+fn prepare(cfg: &LaunchConfig) -> Result<(Signals, ScenarioFile, FleetParams)> {
     let signals = Signals::install()?;
     if !cfg.network && hcas_ros::loopback_multicast() == Some(false) {
         bail!("{}", hcas_ros::LOOPBACK_WITHOUT_MULTICAST);
     }
-    // The same resolution the in-process runner does: unknown keys, bad values.
     let (spec, fleet) = resolve(cfg)?;
+    Ok((signals, spec, fleet))
+}
+
+/// [`start`] with what [`prepare`] returned.
+fn start_resolved(
+    cfg: &LaunchConfig,
+    spec: &ScenarioFile,
+    fleet: &FleetParams,
+    signals: Signals,
+) -> Result<Launch> {
     std::fs::create_dir_all(&cfg.work_dir)
         .with_context(|| format!("create {}", cfg.work_dir.display()))?;
     let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
@@ -248,12 +266,7 @@ pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
 }
 
 /// The run parameters of a launch, as its bag's `hcas_run` record says them.
-pub fn run_info(cfg: &LaunchConfig) -> Result<RunInfo> {
-    let (spec, fleet) = resolve(cfg)?;
-    Ok(run_info_of(cfg, &spec, &fleet))
-}
-
-fn run_info_of(cfg: &LaunchConfig, spec: &ScenarioFile, fleet: &FleetParams) -> RunInfo {
+fn run_info(cfg: &LaunchConfig, spec: &ScenarioFile, fleet: &FleetParams) -> RunInfo {
     let mut policies: Vec<&str> = fleet.uavs.iter().map(|u| u.policy.name()).collect();
     policies.dedup();
     RunInfo {
@@ -283,8 +296,8 @@ fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
 /// [`start`], recording every topic into a new bag in `bag_dir` (see the module docs).
 /// Must run inside a tokio runtime.
 pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
-    let (spec, fleet) = resolve(cfg)?;
-    let info = run_info_of(cfg, &spec, &fleet);
+    let (signals, spec, fleet) = prepare(cfg)?;
+    let info = run_info(cfg, &spec, &fleet);
     let mut rc = RecorderConfig::fleet(
         BagTarget::Dir {
             dir: bag_dir.to_path_buf(),
@@ -304,10 +317,12 @@ pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
         Network::Loopback
     };
     let recorder = Recorder::start(rc)?;
+    // The nodes' own parameters say to wait; the launcher's resolution (`fleet`)
+    // reads only the stepping mode and timeout, which this does not change.
     let mut cfg = cfg.clone();
     cfg.overrides
         .push(("stepping.wait_for_recorder".into(), ParamValue::Bool(true)));
-    let mut launch = start(&cfg)?;
+    let mut launch = start_resolved(&cfg, &spec, &fleet, signals)?;
     launch.recorder = Some(recorder);
     Ok(launch)
 }
