@@ -125,13 +125,14 @@ def spin_while_running(ros, proc, timeout_s):
     return proc.returncode, output
 
 
-NODES = ("sensing_sim", "conflict_detector", "path_planner", "dmpc_controller", "reactive_guard", "arbiter")
+NODES = ("sensing_sim", *NODES_PER_UAV)
 
 
 def node_errors(output):
     """The lines in which a node reported the error it exited with (`<node>: <error>`,
     see `hcas_nodes::node_main`), which a backtrace can push out of the output's tail."""
-    lines = [line for line in output.splitlines() if line.startswith(tuple(f"{n}: " for n in NODES))]
+    prefixes = tuple(f"{n}: " for n in NODES)
+    lines = [line for line in output.splitlines() if line.startswith(prefixes)]
     return "".join(f"{line}\n" for line in lines) + ("...\n" if lines else "")
 
 
