@@ -317,8 +317,8 @@ pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
         Network::Loopback
     };
     let recorder = Recorder::start(rc)?;
-    // The nodes' own parameters say to wait; the launcher's resolution (`fleet`)
-    // reads only the stepping mode and timeout, which this does not change.
+    // The nodes' own parameters say to wait; of the launcher's resolution (`fleet`)
+    // `start_resolved` reads only the stepping mode, which this does not change.
     let mut cfg = cfg.clone();
     cfg.overrides
         .push(("stepping.wait_for_recorder".into(), ParamValue::Bool(true)));
