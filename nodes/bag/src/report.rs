@@ -53,6 +53,9 @@ pub struct RunFrames {
     pub frames: Vec<TruthFrame>,
     /// True when the frames cover every step the run was asked for (0..=steps).
     pub complete: bool,
+    /// Steps after the last frame that the bag holds only some samples of: a recovered
+    /// bag's cut-off end (see [`run_frames`]); 0 for a complete run.
+    pub partial_steps: u64,
 }
 
 /// The report of a bag: the run's parameters and metrics.
@@ -69,6 +72,9 @@ pub struct BagReport {
     /// False for a recovered bag that lost its last steps: the metrics then cover
     /// frames 0..frames only.
     pub complete: bool,
+    /// Steps after the last frame that a recovered bag holds only some samples of
+    /// (left out of the metrics); 0 for a complete run.
+    pub partial_steps: u64,
 }
 
 /// The run's metrics from the bag alone (see the module docs for how the frames are
@@ -85,6 +91,7 @@ pub fn report(bag: &Bag) -> Result<BagReport> {
         metrics: acc.finish(),
         frames: f.frames.len() as u64,
         complete: f.complete,
+        partial_steps: f.partial_steps,
         uav_ids: f.uav_ids,
         run: f.run,
     })
@@ -179,10 +186,20 @@ pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
     if frames.is_empty() {
         return Err(err(format!("no frame 0: missing {}", missing_at(0))));
     }
-    // Data past the first incomplete step is a gap, not a cut-off end.
-    let beyond =
-        truth.keys().any(|&s| s > next) || uavs.iter().any(|u| u.states.keys().any(|&s| s > next));
-    if beyond {
+    // Data past the first incomplete step: in a finished bag a gap (the recorder had
+    // every sample when it finished, so one is missing); in a recovered bag the cut-off
+    // end. Reliable readers deliver each publisher's samples in order, but not one
+    // publisher's against another's: a command of step k (a sample re-sent after a
+    // loss, a reader served late) can reach the file after the states of k + 2, and a
+    // recorder killed then lost it with its unflushed chunk. The frames end before the
+    // first incomplete step either way.
+    let partial_steps = truth
+        .keys()
+        .chain(uavs.iter().flat_map(|u| u.states.keys()))
+        .filter(|&&s| s >= next)
+        .max()
+        .map_or(0, |&s| s + 1 - next);
+    if partial_steps > 1 && bag.recovery().is_none() {
         return Err(err(format!(
             "step {next} is incomplete (missing {}) but later steps are recorded",
             missing_at(next)
@@ -209,6 +226,7 @@ pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
         uav_ids,
         frames,
         complete,
+        partial_steps,
     })
 }
 

@@ -211,6 +211,7 @@ fn metrics_from_a_hand_built_bag() {
     let r = report(&bag).unwrap();
     assert!(r.complete);
     assert_eq!(r.frames, 6);
+    assert_eq!(r.partial_steps, 0);
     assert_eq!(r.uav_ids, [1, 2]);
     assert_eq!(r.run.scenario, "hand");
     let m = &r.metrics;
@@ -293,8 +294,52 @@ fn a_killed_recording_reports_its_complete_steps() {
     // 3 needs those of step 2 only).
     assert!(!r.complete);
     assert_eq!(r.frames, 4);
+    assert_eq!(r.partial_steps, 0);
     assert_eq!(r.metrics.failures, 1);
     assert!((r.metrics.distance_per_uav_m - 6.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_killed_recording_ends_its_frames_at_the_first_incomplete_step() {
+    // /uav2/cmd of step 2 was not written before the kill at step 4 (a re-sent sample
+    // arriving after later steps' states, lost with the unflushed chunk): frames
+    // 0..=2 are complete, steps 3 and 4 are partly recorded.
+    let path = tmp("killed_gap.mcap");
+    write_run(
+        &path,
+        &Run {
+            steps: 5,
+            skip_cmd: Some((2, 2)),
+            stop_after: Some(4),
+        },
+    );
+    let r = report(&Bag::recover(&path).unwrap()).unwrap();
+    assert!(!r.complete);
+    assert_eq!(r.frames, 3);
+    assert_eq!(r.partial_steps, 2);
+    assert_eq!(r.metrics.failures, 1);
+    assert!((r.metrics.distance_per_uav_m - 4.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_gap_in_a_finished_bag_is_an_error() {
+    let path = tmp("finished_gap.mcap");
+    write_run(
+        &path,
+        &Run {
+            steps: 5,
+            skip_cmd: Some((1, 1)),
+            stop_after: None,
+        },
+    );
+    let e = report(&Bag::open(&path).unwrap()).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains(
+            "step 2 is incomplete (missing /uav1/cmd step 1) but later steps are recorded"
+        ),
+        "{text}"
+    );
 }
 
 #[test]

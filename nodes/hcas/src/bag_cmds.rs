@@ -246,9 +246,13 @@ pub fn report_cmd(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()>
             String::new()
         } else {
             format!(
-                " (recovered: {} of the run's {} steps)",
+                " (recovered: {} of the run's {} steps{})",
                 r.frames.saturating_sub(1),
-                run.steps
+                run.steps,
+                match r.partial_steps {
+                    0 => String::new(),
+                    n => format!("; {n} later step(s) only partly recorded, left out"),
+                }
             )
         }
     );
