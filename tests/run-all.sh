@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Every test of hcas: formatting and lints, the Rust workspace's unit and integration
-# tests, the hcas_msgs ROS 2 package built with the real rosidl pipeline, and the Python
-# checks against it. This is the README's test command; .ci/run calls it.
+# Every test of hcas: formatting, lints and rustdoc links, the Rust workspace's unit and
+# integration tests, the hcas_msgs ROS 2 package built with the real rosidl pipeline, and
+# the Python checks against it. This is the README's test command; .ci/run calls it.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
@@ -10,6 +10,8 @@ echo "== cargo fmt --check"
 cargo fmt --all --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
+echo "== cargo doc (broken intra-doc links are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 echo "== cargo test"
 cargo test --workspace
 echo "== DDS tests (every #[ignore]d test), inside a private loopback-only network namespace"

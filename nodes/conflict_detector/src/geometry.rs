@@ -4,7 +4,7 @@
 use nalgebra::Point2;
 
 /// Minimum of |a(t) − b(t)| − `radius_m` over the sampled span, both trajectories
-/// linear between samples `period_s` apart, and the time [s] from the first sample
+/// linear between samples `period_s` apart, and the time \[s\] from the first sample
 /// at which it occurs. Uses the shorter of the two sample lists.
 pub fn min_distance(
     a: &[Point2<f64>],

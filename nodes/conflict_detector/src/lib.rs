@@ -71,34 +71,34 @@ use nalgebra::Point2;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectorParams {
     /// R_i of the method: the detector's Ω_i is R_s < d ≤ this, Ω_m this < d ≤ R_m
-    /// [m] (in (R_s, R_m]). It replaces `regions.radius_inner_m` (the paper's
+    /// \[m\] (in (R_s, R_m]). It replaces `regions.radius_inner_m` (the paper's
     /// 55 m) for the layers only: the sensing model's probability bands, and the
     /// circles drawn, stay on `regions`.
     pub inner_radius_m: f64,
-    /// τ_w: how far ahead a collision makes a conflict [s] (> 0).
+    /// τ_w: how far ahead a collision makes a conflict \[s\] (> 0).
     pub warning_time_s: f64,
-    /// Predicted separation below R_s + this is a conflict [m] (≥ 0).
+    /// Predicted separation below R_s + this is a conflict \[m\] (≥ 0).
     pub conflict_margin_m: f64,
     /// For Ω_i, judged on the plan being flown: a predicted separation below
-    /// R_s + this is a conflict [m] (≥ 0; keep it below the middle layer's own
+    /// R_s + this is a conflict \[m\] (≥ 0; keep it below the middle layer's own
     /// margin, or a plan that keeps clear by that margin counts as failing).
     pub plan_margin_m: f64,
-    /// Tracking-error margin of the path-blocking test [m] (≥ 0).
+    /// Tracking-error margin of the path-blocking test \[m\] (≥ 0).
     pub path_margin_m: f64,
-    /// Length of reference path ahead checked for blocking static obstacles [m] (> 0).
+    /// Length of reference path ahead checked for blocking static obstacles \[m\] (> 0).
     pub path_check_length_m: f64,
     /// Moving objects (neighbours, dynamic obstacles) beyond R_o but within this
-    /// range are reported as Ω_o conflicts when predicted to conflict [m] (≥ 0;
+    /// range are reported as Ω_o conflicts when predicted to conflict \[m\] (≥ 0;
     /// ≤ R_o: off). See the crate doc.
     pub early_range_m: f64,
     /// A resolution is in force when the plan being flown departs from the tracking
-    /// roll-out by more than this anywhere within τ_w [m] (> 0).
+    /// roll-out by more than this anywhere within τ_w \[m\] (> 0).
     pub resolution_deviation_m: f64,
     /// While a resolution is in force, a conflict is released only once resuming
-    /// tracking keeps R_s + `conflict_margin_m` + this [m] (≥ 0): hysteresis, so
+    /// tracking keeps R_s + `conflict_margin_m` + this \[m\] (≥ 0): hysteresis, so
     /// the layers do not alternate step by step at the boundary.
     pub release_margin_m: f64,
-    /// Added to `release_margin_m` for a neighbour UAV [m] (≥ 0).
+    /// Added to `release_margin_m` for a neighbour UAV \[m\] (≥ 0).
     pub neighbour_release_margin_m: f64,
 }
 
@@ -137,12 +137,12 @@ pub struct Conflict {
     pub object_id: u32,
     pub kind: ObjectKind,
     pub region: Region,
-    /// Current surface distance [m].
+    /// Current surface distance \[m\].
     pub distance_m: f64,
-    /// Minimum predicted surface distance within τ_w [m] (for a path-blocking static
+    /// Minimum predicted surface distance within τ_w \[m\] (for a path-blocking static
     /// obstacle: the distance from the reference path).
     pub predicted_min_distance_m: f64,
-    /// Time from now to that minimum [s].
+    /// Time from now to that minimum \[s\].
     pub time_to_min_s: f64,
     /// Whether this conflict is a static obstacle blocking the reference path.
     pub blocks_path: bool,

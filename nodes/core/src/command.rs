@@ -18,7 +18,7 @@ pub struct LayerCommand {
     pub predicted: Vec<UavState>,
     /// Inputs of that plan [rad/s]; `controls[j]` flies k+j → k+j+1.
     pub controls: Vec<f64>,
-    /// Wall time the layer took [s].
+    /// Wall time the layer took \[s\].
     pub solve_time_s: f64,
 }
 

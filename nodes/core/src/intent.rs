@@ -20,7 +20,7 @@ pub struct Intent {
     pub step: u64,
     /// Layer whose command the sender applied at k.
     pub layer: Layer,
-    /// Period between predicted states [s].
+    /// Period between predicted states \[s\].
     pub dt_s: f64,
     /// Cruise speed of the sender [m/s] (to extrapolate past the prediction).
     pub speed_m_s: f64,
@@ -73,7 +73,7 @@ impl Intent {
             && self.controls.iter().all(|u| u.is_finite())
     }
 
-    /// Time from the instant of `step` to that of step `at` [s] (negative before).
+    /// Time from the instant of `step` to that of step `at` \[s\] (negative before).
     fn offset_s(&self, at: u64) -> f64 {
         (at as f64 - self.step as f64) * self.dt_s
     }

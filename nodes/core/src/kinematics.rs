@@ -19,11 +19,11 @@ use crate::angle::{saturate, wrap_angle};
 /// Pose of one UAV: position [m, ENU] and heading [rad, from +x, CCW, wrapped].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct UavState {
-    /// East [m].
+    /// East \[m\].
     pub x: f64,
-    /// North [m].
+    /// North \[m\].
     pub y: f64,
-    /// Heading [rad] from +x, counter-clockwise, in (−π, π].
+    /// Heading \[rad\] from +x, counter-clockwise, in (−π, π].
     pub heading: f64,
 }
 
@@ -57,17 +57,17 @@ pub struct VehicleParams {
     pub speed_m_s: f64,
     /// Heading-rate bound ω_max [rad/s] (> 0).
     pub max_heading_rate_rad_s: f64,
-    /// Control and sampling period T [s] (> 0).
+    /// Control and sampling period T \[s\] (> 0).
     pub period_s: f64,
 }
 
 impl VehicleParams {
-    /// Minimum turn radius V/ω_max [m].
+    /// Minimum turn radius V/ω_max \[m\].
     pub fn min_turn_radius_m(&self) -> f64 {
         self.speed_m_s / self.max_heading_rate_rad_s
     }
 
-    /// Distance flown in one period, V·T [m] (the reference-path sample spacing).
+    /// Distance flown in one period, V·T \[m\] (the reference-path sample spacing).
     pub fn step_length_m(&self) -> f64 {
         self.speed_m_s * self.period_s
     }

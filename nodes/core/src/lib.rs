@@ -4,7 +4,7 @@
 //! - Frame: planar ENU, metres. `x` east, `y` north.
 //! - Heading `heading_rad`: from +x, counter-clockwise positive, wrapped to (−π, π].
 //! - Heading rate `u` [rad/s], counter-clockwise (left turn) positive, |u| ≤ ω_max.
-//! - Time: discrete steps `k` of period `T` [s]; step `k` is time `k·T`.
+//! - Time: discrete steps `k` of period `T` \[s\]; step `k` is time `k·T`.
 //! - Distances to circular objects are surface distances (centre distance − radius).
 
 pub mod angle;

@@ -70,7 +70,7 @@ pub struct RunMetrics {
     pub uav_uav_failures: u64,
     pub static_failures: u64,
     pub dynamic_failures: u64,
-    /// Distance flown by one UAV, fleet mean [m].
+    /// Distance flown by one UAV, fleet mean \[m\].
     pub distance_per_uav_m: f64,
     /// `distance_per_uav_m / failures`; `None` when there was no failure.
     pub mean_collision_free_distance_m: Option<f64>,

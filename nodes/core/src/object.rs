@@ -88,7 +88,7 @@ impl Layer {
     }
 }
 
-/// An object at one instant: circle of `radius_m` at `position` [m] moving with
+/// An object at one instant: circle of `radius_m` at `position` \[m\] moving with
 /// `velocity` [m/s]. UAVs carry radius 0 (R_s is the separation they keep).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ObjectSnapshot {
@@ -101,7 +101,7 @@ pub struct ObjectSnapshot {
 }
 
 impl ObjectSnapshot {
-    /// Surface distance [m] from a point: centre distance − radius (negative inside).
+    /// Surface distance \[m\] from a point: centre distance − radius (negative inside).
     pub fn distance_from(&self, p: &Point2<f64>) -> f64 {
         (self.position - p).norm() - self.radius_m
     }

@@ -2,7 +2,7 @@
 //! a uniform arc-length spacing (the project samples at V·T), with closest-point
 //! queries through parry2d's polyline BVH.
 //!
-//! Arc length `s` [m] runs from vertex 0 in the path direction and wraps at
+//! Arc length `s` \[m\] runs from vertex 0 in the path direction and wraps at
 //! [`ClosedPath::length_m`]. The signed cross-track error is positive when the
 //! point lies to the LEFT of the path direction.
 
@@ -33,12 +33,12 @@ pub enum PathError {
 /// Closest point of a path to a query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Projection {
-    /// Arc length [m] of the closest point, in [0, length).
+    /// Arc length \[m\] of the closest point, in [0, length).
     pub s_m: f64,
     pub point: Point2<f64>,
     /// Path direction at the closest point [rad, from +x, CCW].
     pub heading_rad: f64,
-    /// Signed distance [m]; positive left of the path direction.
+    /// Signed distance \[m\]; positive left of the path direction.
     pub cross_track_m: f64,
 }
 
@@ -193,7 +193,7 @@ impl ClosedPath {
         self.spacing_m
     }
 
-    /// Length of one lap [m].
+    /// Length of one lap \[m\].
     pub fn length_m(&self) -> f64 {
         self.length_m
     }
@@ -206,7 +206,7 @@ impl ClosedPath {
         a + (b - a) * t
     }
 
-    /// Path direction [rad] at arc length `s_m`: the direction of its segment.
+    /// Path direction \[rad\] at arc length `s_m`: the direction of its segment.
     pub fn heading_at(&self, s_m: f64) -> f64 {
         let (i, _) = self.segment_at(s_m);
         self.segment_heading(i)
@@ -246,7 +246,7 @@ impl ClosedPath {
     }
 
     /// The closest sample to `p` within `length_m` of path ahead of arc length
-    /// `from_s_m`: its distance from `p` [m] and how far ahead it lies [m].
+    /// `from_s_m`: its distance from `p` \[m\] and how far ahead it lies \[m\].
     pub fn closest_ahead(&self, from_s_m: f64, length_m: f64, p: &Point2<f64>) -> (f64, f64) {
         let samples = (length_m / self.spacing_m).ceil() as usize;
         (0..=samples)
@@ -260,7 +260,7 @@ impl ClosedPath {
             )
     }
 
-    /// Unsigned distance [m] from `p` to the path.
+    /// Unsigned distance \[m\] from `p` to the path.
     pub fn distance(&self, p: &Point2<f64>) -> f64 {
         self.project(p).cross_track_m.abs()
     }

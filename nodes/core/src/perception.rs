@@ -17,7 +17,7 @@ use crate::ObjectSnapshot;
 /// Perception parameters (`perception.*`, every UAV node).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PerceptionParams {
-    /// How long a missed object is kept [s] (≥ 0; 0: act on each step's detections alone).
+    /// How long a missed object is kept \[s\] (≥ 0; 0: act on each step's detections alone).
     pub coast_time_s: f64,
 }
 

@@ -7,21 +7,21 @@
 //! d ≤ R_s                     collision (a failure)
 //! ```
 //!
-//! `d` is the surface distance [m] from the UAV to the object (centre distance −
+//! `d` is the surface distance \[m\] from the UAV to the object (centre distance −
 //! radius; for a neighbour UAV the centre distance). R_d is the perceptible radius.
 
 use serde::{Deserialize, Serialize};
 
 use crate::params::{ParamError, ParamSet};
 
-/// Region radii [m], validated: 0 < R_s < R_i < R_m < R_o ≤ R_d.
+/// Region radii \[m\], validated: 0 < R_s < R_i < R_m < R_o ≤ R_d.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RegionParams {
     pub radius_safe_m: f64,
     pub radius_inner_m: f64,
     pub radius_middle_m: f64,
     pub radius_outer_m: f64,
-    /// Perceptible radius R_d [m]: objects beyond it are never sensed.
+    /// Perceptible radius R_d \[m\]: objects beyond it are never sensed.
     pub radius_detect_m: f64,
 }
 

@@ -78,7 +78,7 @@ impl std::str::FromStr for SensingMode {
     }
 }
 
-/// Rectangle [m] that bounds the dynamic obstacles.
+/// Rectangle \[m\] that bounds the dynamic obstacles.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Arena {

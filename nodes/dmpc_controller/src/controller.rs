@@ -117,15 +117,15 @@ pub struct DmpcOutput {
     /// falls back to another layer. The plan is then the warm start.
     pub valid: bool,
     pub status: SolveStatus,
-    /// Wall-clock time of the whole step [s].
+    /// Wall-clock time of the whole step \[s\].
     pub solve_time_s: f64,
-    /// Of which in clarabel: data updates and solves [s].
+    /// Of which in clarabel: data updates and solves \[s\].
     pub qp_time_s: f64,
     /// SCP iterations (QPs) solved this step.
     pub scp_iterations: u32,
     /// Interior-point iterations, summed over the QPs.
     pub qp_iterations: u32,
-    /// Largest half-plane slack of the last QP [m] (0 when no constraint binds).
+    /// Largest half-plane slack of the last QP \[m\] (0 when no constraint binds).
     pub max_slack_m: f64,
     /// Neighbours and obstacles that got half-planes in the last QP.
     pub constrained_neighbours: usize,
@@ -165,7 +165,7 @@ pub struct RecordedQp {
     pub solution: Vec<f64>,
     pub status: SolveStatus,
     pub iterations: u32,
-    /// Time in clarabel, data update and solve [s].
+    /// Time in clarabel, data update and solve \[s\].
     pub solve_time_s: f64,
 }
 
@@ -660,7 +660,7 @@ impl DmpcController {
     }
 
     /// Updates the solver's data and solves; returns the status and the time
-    /// spent in clarabel, update and solve [s] (clarabel's own `solve_time` also
+    /// spent in clarabel, update and solve \[s\] (clarabel's own `solve_time` also
     /// counts its setup).
     fn solve_qp(&mut self) -> (SolveStatus, f64) {
         let start = Instant::now();
@@ -706,7 +706,7 @@ fn centre_velocity(track: &Track, j: usize, period_s: f64) -> Vector2<f64> {
 }
 
 /// A nominal whose relative motion passes an obstacle's centre closer than this
-/// [m] heads for it: the obstacle's half-plane is tilted to the right, as a
+/// \[m\] heads for it: the obstacle's half-plane is tilted to the right, as a
 /// neighbour's.
 const DEAD_CENTRE_M: f64 = 1.0;
 

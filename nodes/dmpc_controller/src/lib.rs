@@ -6,7 +6,7 @@
 //! node, the runner and the conflict detector call it, it talks to nobody.
 //!
 //! # Conventions
-//! Those of [`hcas_core`]: planar ENU frame in metres, heading φ [rad] from +x
+//! Those of [`hcas_core`]: planar ENU frame in metres, heading φ \[rad\] from +x
 //! counter-clockwise in (−π, π], heading rate u [rad/s] counter-clockwise (left)
 //! positive, |u| ≤ ω_max, step k is time k·T. Horizon index j: state x_j is the
 //! prediction for step k + j (x₀ the measured state), input u_j is applied over

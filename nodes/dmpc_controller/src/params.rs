@@ -17,28 +17,28 @@ pub struct DmpcParams {
     /// below this [rad/s] (≥ 0; 0 always runs `scp_iterations`).
     pub scp_tolerance_rad_s: f64,
     /// τ_w: objects whose predicted conflict lies further ahead than this get no
-    /// half-plane this step [s] (> 0, ≤ N·T).
+    /// half-plane this step \[s\] (> 0, ≤ N·T).
     pub warning_time_s: f64,
     /// Neighbour half-planes keep R_s + this margin between centres, so the slack
-    /// that softens them stays outside R_s [m] (≥ 0).
+    /// that softens them stays outside R_s \[m\] (≥ 0).
     pub separation_margin_m: f64,
-    /// Static-obstacle half-planes keep R_s + this from the surface [m] (≥ 0). It
+    /// Static-obstacle half-planes keep R_s + this from the surface \[m\] (≥ 0). It
     /// may exceed the path planner's clearance margin: the side-keeping tilt
     /// (`static_normal_rotation_rad`) then widens a detour instead of crossing it.
     pub static_separation_margin_m: f64,
-    /// Dynamic-obstacle half-planes keep R_s + this from the surface [m] (≥ 0):
+    /// Dynamic-obstacle half-planes keep R_s + this from the surface \[m\] (≥ 0):
     /// larger than the neighbours', a sensed object's constant-velocity
     /// prediction being less certain than a neighbour's communicated plan.
     pub dynamic_separation_margin_m: f64,
-    /// Counter-clockwise rotation of every neighbour half-plane normal [rad]
+    /// Counter-clockwise rotation of every neighbour half-plane normal \[rad\]
     /// (|θ| < π/2): positive makes both UAVs of a head-on pair turn right.
     pub neighbour_normal_rotation_rad: f64,
     /// Most rotation of a neighbour's normal when it converges from ahead on the
-    /// right: the UAV gives way, passing behind it [rad] (≥ the base rotation, < π/2).
+    /// right: the UAV gives way, passing behind it \[rad\] (≥ the base rotation, < π/2).
     pub neighbour_give_way_rotation_max_rad: f64,
-    /// The rotation of dynamic-obstacle half-plane normals [rad] (|θ| < π/2).
+    /// The rotation of dynamic-obstacle half-plane normals \[rad\] (|θ| < π/2).
     pub obstacle_normal_rotation_rad: f64,
-    /// The size of the rotation of static-obstacle half-plane normals [rad]
+    /// The size of the rotation of static-obstacle half-plane normals \[rad\]
     /// (|θ| < π/2), towards the side of the building the nominal passes on (the
     /// right when it heads for the centre): a UAV on a detour keeps the detour's
     /// side instead of being turned across the building.
@@ -61,7 +61,7 @@ pub struct DmpcParams {
     pub input_rate_weight_s2_per_rad2: f64,
     /// Weight of each squared half-plane slack [1/m²] (> 0).
     pub slack_weight_per_m2: f64,
-    /// Wall-clock budget of one control step [s] (> 0): a step that takes longer
+    /// Wall-clock budget of one control step \[s\] (> 0): a step that takes longer
     /// returns `valid = false`.
     pub time_budget_s: f64,
 }

@@ -61,7 +61,7 @@ impl Default for ReplayConfig {
 pub struct ReplayStats {
     /// Messages per published topic (after remapping).
     pub messages: BTreeMap<String, u64>,
-    /// Recorded time span replayed [s].
+    /// Recorded time span replayed \[s\].
     pub span_s: f64,
     /// Stopped early by a shutdown request.
     pub interrupted: bool,

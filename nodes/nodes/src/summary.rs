@@ -18,7 +18,7 @@ pub struct RunSummary {
     pub sensing: String,
     /// `lockstep` or `realtime`.
     pub stepping: String,
-    /// Wall time from step 0 to the last step [s].
+    /// Wall time from step 0 to the last step \[s\].
     pub wall_s: f64,
     pub metrics: RunMetrics,
     /// Frames k = 0..=steps.

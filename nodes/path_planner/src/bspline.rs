@@ -150,7 +150,7 @@ impl CubicBSpline {
         }
     }
 
-    /// The parameter range `(0, L_chord)` [m].
+    /// The parameter range `(0, L_chord)` \[m\].
     pub fn domain(&self) -> (f64, f64) {
         let k = &self.curve.knots;
         (k[0], k[k.len() - 1])
@@ -161,7 +161,7 @@ impl CubicBSpline {
         &self.curve.knots
     }
 
-    /// The control points [m].
+    /// The control points \[m\].
     pub fn control_points(&self) -> Vec<Point2<f64>> {
         self.curve
             .control
@@ -170,7 +170,7 @@ impl CubicBSpline {
             .collect()
     }
 
-    /// `C(u)` [m]; `u` is clamped to the domain.
+    /// `C(u)` \[m\]; `u` is clamped to the domain.
     pub fn point(&self, u: f64) -> Point2<f64> {
         Point2::from(self.curve.eval(u))
     }

@@ -34,13 +34,13 @@ use hcas_core::path::ClosedPath;
 /// PLOS gains (parameters `plos.*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlosParams {
-    /// δ: arc length from the closest point to the virtual target [m] (> 0).
+    /// δ: arc length from the closest point to the virtual target \[m\] (> 0).
     pub lookahead_m: f64,
     /// k₁ [1/s] (> 0).
     pub heading_gain_per_s: f64,
     /// k₂ [rad/(m·s)] (≥ 0).
     pub cross_track_gain_rad_per_m_s: f64,
-    /// Length of the predicted roll-out published with the command [s] (> 0).
+    /// Length of the predicted roll-out published with the command \[s\] (> 0).
     pub prediction_horizon_s: f64,
 }
 

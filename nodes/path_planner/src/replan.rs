@@ -3,7 +3,7 @@
 //! obstacle avoidance method for mobile robots based on a sub-targets algorithm and
 //! cubic B-spline", extended, as the paper says, to curved reference paths).
 //!
-//! Frame: planar ENU, metres; headings [rad] from +x, counter-clockwise. Distances
+//! Frame: planar ENU, metres; headings \[rad\] from +x, counter-clockwise. Distances
 //! to obstacles are surface distances (centre distance − radius). "Left" and
 //! "right" are relative to the direction of the ORIGINAL reference path.
 //!
@@ -100,48 +100,48 @@ use crate::bspline::CubicBSpline;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannerParams {
     /// Blocking test: an obstacle blocks the path when its surface comes within
-    /// R_s + this of the path ahead [m] (≥ 0).
+    /// R_s + this of the path ahead \[m\] (≥ 0).
     pub path_margin_m: f64,
-    /// Length of reference path ahead of the UAV checked for blocking [m] (> 0).
+    /// Length of reference path ahead of the UAV checked for blocking \[m\] (> 0).
     pub check_length_m: f64,
     /// A replanned spline keeps surface distance ≥ R_s + this from every known
-    /// obstacle [m] (> `path_margin_m`, so a fresh detour is never blocked by the
+    /// obstacle \[m\] (> `path_margin_m`, so a fresh detour is never blocked by the
     /// obstacles it goes around).
     pub clearance_margin_m: f64,
     /// Sub-targets lie this far beyond the clearance circle R_s + clearance margin
-    /// [m] (≥ 0).
+    /// \[m\] (≥ 0).
     pub subtarget_standoff_m: f64,
     /// Sub-targets (and path waypoints) at a station less than this ahead of the
-    /// UAV are dropped [m] (≥ 0).
+    /// UAV are dropped \[m\] (≥ 0).
     pub min_subtarget_lead_m: f64,
-    /// A sub-target closer than this to the previous waypoint is dropped [m] (≥ 0;
+    /// A sub-target closer than this to the previous waypoint is dropped \[m\] (≥ 0;
     /// V·T at least): close pairs force curvature reversals a cubic cannot make.
     pub min_subtarget_gap_m: f64,
     /// The detour leaves the original path this far (along it) before the first
     /// obstacle's sub-target circle; before that the spline passes through points
-    /// of the original path [m] (≥ 0).
+    /// of the original path \[m\] (≥ 0).
     pub departure_distance_m: f64,
     /// Arc length of original path from the far end of the last sub-target circle
-    /// to the rejoin point [m] (> 0).
+    /// to the rejoin point \[m\] (> 0).
     pub rejoin_distance_m: f64,
-    /// Standoff added per attempt [m] (≥ 0).
+    /// Standoff added per attempt \[m\] (≥ 0).
     pub standoff_step_m: f64,
     /// Per attempt, the departure moves this much earlier and the rejoin point
-    /// this much later [m] (≥ 0).
+    /// this much later \[m\] (≥ 0).
     pub stretch_step_m: f64,
     /// Standoffs tried per side (≥ 1).
     pub standoff_attempts: u32,
     /// Stretches tried per standoff (≥ 1).
     pub stretch_attempts: u32,
     /// Parameter step at which the spline is sampled for the checks and for the
-    /// polygon the reference is resampled from [m] (> 0; a fraction of V·T).
+    /// polygon the reference is resampled from \[m\] (> 0; a fraction of V·T).
     pub sample_step_m: f64,
     /// After a failed attempt, the next one waits this long unless the blocking
-    /// obstacles change [s] (> 0).
+    /// obstacles change \[s\] (> 0).
     pub retry_interval_s: f64,
     /// A detour is abandoned (back to the original path, replanned from where the
     /// UAV is if still blocked) once the UAV is farther than this from its spline
-    /// part [m] (> 0): another layer has taken it away, and its closed reference
+    /// part \[m\] (> 0): another layer has taken it away, and its closed reference
     /// would lead it back to where the detour began.
     pub abandon_distance_m: f64,
 }
@@ -209,26 +209,26 @@ pub struct Detour {
     pub path: ClosedPath,
     /// The spline, from the UAV's position at planning time to the rejoin point.
     pub spline: CubicBSpline,
-    /// Arc length on [`Detour::path`] where the spline ends (the rejoin point) [m].
+    /// Arc length on [`Detour::path`] where the spline ends (the rejoin point) \[m\].
     pub spline_end_s_m: f64,
     /// Arc length on the original path where the detour leaves it (the UAV's
-    /// closest point at planning time) [m].
+    /// closest point at planning time) \[m\].
     pub leave_s_m: f64,
-    /// Arc length on the original path of the rejoin point [m].
+    /// Arc length on the original path of the rejoin point \[m\].
     pub rejoin_s_m: f64,
     pub side: Side,
-    /// The spline's interior waypoints in order [m]: original-path points up to
+    /// The spline's interior waypoints in order \[m\]: original-path points up to
     /// the departure point (when it lay ahead), then the sub-targets.
     pub subtargets: Vec<Point2<f64>>,
     /// The obstacles it goes around.
     pub obstacle_ids: Vec<u32>,
     /// Smallest surface distance of the spline (and of the resampled reference's
-    /// spline part) from a known obstacle [m].
+    /// spline part) from a known obstacle \[m\].
     pub min_clearance_m: f64,
     /// Largest |κ| over the spline's samples [1/m].
     pub max_curvature_per_m: f64,
     /// Largest distance of the spline part of the reference (its samples, V·T
-    /// apart) from the original path [m].
+    /// apart) from the original path \[m\].
     pub max_deviation_m: f64,
 }
 
@@ -297,7 +297,7 @@ struct Placed {
 }
 
 impl PathPlanner {
-    /// A planner following `original`; `radius_safe_m` is R_s [m].
+    /// A planner following `original`; `radius_safe_m` is R_s \[m\].
     pub fn new(
         original: ClosedPath,
         params: PlannerParams,
@@ -706,7 +706,7 @@ fn tangent_point(
 }
 
 impl Detour {
-    /// What the side choice minimises: spline length + largest deviation [m].
+    /// What the side choice minimises: spline length + largest deviation \[m\].
     pub fn cost_m(&self) -> f64 {
         self.spline_end_s_m + self.max_deviation_m
     }
@@ -714,7 +714,7 @@ impl Detour {
     /// Whether the closest point of `p` on the detour's path lies past the rejoin
     /// point (in the first half of the original part that follows it).
     /// Distance from `p` to the spline part of the detour's path (its samples up to
-    /// the rejoin point) [m].
+    /// the rejoin point) \[m\].
     fn spline_distance_m(&self, p: &Point2<f64>) -> f64 {
         let n = ((self.spline_end_s_m / self.path.spacing_m()).ceil() as usize + 1)
             .min(self.path.points().len());

@@ -5,7 +5,7 @@
 //! ```text
 //! u_i = ρ k_ψ ( ½ acos( v_ij·P_ij / (|v_ij||P_ij|) ) − π/4 ),   saturated to ±ω_max
 //! ```
-//! - `P_ij = p_j − p_i`: from UAV i to the threat j (the line of sight) [m].
+//! - `P_ij = p_j − p_i`: from UAV i to the threat j (the line of sight) \[m\].
 //! - `v_ij = v_i − v_j`: UAV i's velocity relative to the threat [m/s]; a static
 //!   obstacle has v_j = 0.
 //! - `θ` = the signed angle from P_ij to v_ij (counter-clockwise positive), so the
@@ -72,14 +72,14 @@ use std::f64::consts::FRAC_PI_4;
 pub struct ReactiveParams {
     /// k_ψ [1/s] (> 0).
     pub gain_per_s: f64,
-    /// |θ| below this is "dead ahead": the right-of-way applies [rad] (≥ 0).
+    /// |θ| below this is "dead ahead": the right-of-way applies \[rad\] (≥ 0).
     pub head_on_tolerance_rad: f64,
-    /// How far ahead candidates are scored [s] (> 0).
+    /// How far ahead candidates are scored \[s\] (> 0).
     pub lookahead_s: f64,
-    /// Turn durations of the candidates are multiples of this [s] (> 0).
+    /// Turn durations of the candidates are multiples of this \[s\] (> 0).
     pub hold_step_s: f64,
     /// A candidate whose predicted surface distance from every object stays at least
-    /// R_s + this is safe [m] (≥ 0).
+    /// R_s + this is safe \[m\] (≥ 0).
     pub safe_margin_m: f64,
 }
 

@@ -115,8 +115,9 @@ struct KnownNoise;
 
 static SHUTTING_DOWN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// Marks the process as shutting down (see [`KnownNoise`]); [`crate::RosNode::shutdown`]
-/// calls it.
+/// Marks the process as shutting down: from then on the subscriber of [`init`] drops
+/// RustDDS's `Cannot remove Writer/Reader` errors of a closing participant as known
+/// noise. [`crate::RosNode::shutdown`] calls it.
 pub fn shutting_down() {
     SHUTTING_DOWN.store(true, std::sync::atomic::Ordering::Relaxed);
 }

@@ -54,6 +54,9 @@ pub type ParamParser<P> = fn(&ParamSet) -> Result<P, ParamError>;
 /// The built-in parameter every node has.
 pub const USE_SIM_TIME: &str = "use_sim_time";
 
+/// How often [`ParamClient::wait_for_service`] makes its waiters afresh.
+pub const SERVICE_RECHECK: Duration = Duration::from_secs(1);
+
 /// A parameter value as ros2-client types it.
 pub fn to_ros_value(v: &ParamValue) -> ParameterValue {
     match v {
@@ -358,12 +361,25 @@ impl ParamClient {
 
     /// Waits until the target's list, get and set services are matched. Needs the
     /// `node` that created this client (its Spinner reports the matches).
+    ///
+    /// ros2-client's waiter reads the match state when it is made and then only on a
+    /// graph event, from a channel 8 deep that drops events while full (as when a
+    /// fleet discovers itself, see [`crate::until_matched`]): one whose event was
+    /// dropped sleeps through the match. So the waiters are made afresh every
+    /// [`SERVICE_RECHECK`]; a match costs at most that much more.
     pub async fn wait_for_service(&self, node: &Node) {
-        futures::join!(
-            self.list.wait_for_service(node),
-            self.get.wait_for_service(node),
-            self.set.wait_for_service(node)
-        );
+        loop {
+            let all = async {
+                futures::join!(
+                    self.list.wait_for_service(node),
+                    self.get.wait_for_service(node),
+                    self.set.wait_for_service(node)
+                )
+            };
+            if tokio::time::timeout(SERVICE_RECHECK, all).await.is_ok() {
+                return;
+            }
+        }
     }
 
     async fn call<Req: ros2_client::Message + 'static, Resp: ros2_client::Message + 'static>(

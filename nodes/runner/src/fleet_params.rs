@@ -57,9 +57,9 @@ pub struct FleetParams {
 pub struct SteppingParams {
     pub mode: SteppingMode,
     /// Lockstep: an input of step k missing this long is an error; in both modes,
-    /// `sensing_sim`'s longest wait at start for the arbiters (and the recorder) [s].
+    /// `sensing_sim`'s longest wait at start for the arbiters (and the recorder) \[s\].
     pub timeout_s: f64,
-    /// Realtime: the arbiter's deadline after `state` of step k [s].
+    /// Realtime: the arbiter's deadline after `state` of step k \[s\].
     pub deadline_s: f64,
     /// `stepping.wait_for_recorder`: `sensing_sim` starts step 0 only once the
     /// recorder's handshake topic `/hcas/recording` has a subscriber (`hcas launch`

@@ -89,7 +89,7 @@ pub struct LayerStats {
     /// DMPC steps solved, of which invalid (failed or over budget).
     pub dmpc_solves: u64,
     pub dmpc_invalid: u64,
-    /// Longest DMPC step [s] (wall clock).
+    /// Longest DMPC step \[s\] (wall clock).
     pub dmpc_max_solve_s: f64,
     /// Changes of reference path (detours planned and left).
     pub reference_changes: u64,
