@@ -86,6 +86,7 @@
   ros__parameters:
     conflict_detector:                 # conflict detection by motion prediction (choices)
       inner_radius_m: 70.0             # the method's R_i: Ω_i = (R_s, this] → reactive_guard, Ω_m = (this, R_m] (empty at 70: the DMPC keeps moving conflicts from Ω_o and the early range); the paper's 55 m (regions.radius_inner_m) stays the sensing bands' [m]
+      neighbour_inner_radius_m: 90.0   # a neighbour UAV out to this range whose plan in force fails (≤ R_s + plan_margin_m) is an Ω_i conflict too: a DMPC pair taking opposite sides goes to the reactive layer before 70 m is too late (= inner_radius_m: off) [m]
       warning_time_s: 5.0              # τ_w: a collision predicted within τ_w is a conflict [s]
       conflict_margin_m: 5.0           # predicted separation ≤ R_s + this is a conflict (Ω_o, Ω_m, tracking) [m]
       plan_margin_m: 1.0               # Ω_i, judged on the plan in force: ≤ R_s + this is a conflict (< the DMPC margin) [m]

@@ -35,6 +35,14 @@
 //! reactive layer took over again later and closer (100 seeds, deterministic:
 //! UAV–UAV failures 14 → 8 with this alone).
 //!
+//! **A failing pair farther out** (a choice of this project): a neighbour UAV beyond
+//! R_i but within `neighbour_inner_radius_m` whose plan in force is predicted to fail
+//! (below R_s + `plan_margin_m`, the Ω_i test) is an Ω_i conflict as well. Two DMPC
+//! plans, each solved against the other's plan of k−1, can take opposite sides (one
+//! UAV giving way to the right, the other turning left): the predicted minimum fell
+//! from 39 m to 8 m in 1.4 s, and handed over at 67–70 m the reactive layer passed at
+//! 29–30 m (held-out seeds 160 and 177). Other objects keep their region by distance.
+//!
 //! While a resolution is in force (the plan departs from the tracking roll-out by
 //! more than `resolution_deviation_m`), tracking must clear R_s +
 //! `conflict_margin_m` + `release_margin_m` to release a conflict, and +
@@ -75,6 +83,10 @@ pub struct DetectorParams {
     /// 55 m) for the layers only: the sensing model's probability bands, and the
     /// circles drawn, stay on `regions`.
     pub inner_radius_m: f64,
+    /// A neighbour UAV beyond `inner_radius_m` but within this range whose plan in
+    /// force is predicted to fail (below R_s + `plan_margin_m`) is an Ω_i conflict
+    /// \[m\] (≥ `inner_radius_m`; equal: off). See the crate doc.
+    pub neighbour_inner_radius_m: f64,
     /// τ_w: how far ahead a collision makes a conflict \[s\] (> 0).
     pub warning_time_s: f64,
     /// Predicted separation below R_s + this is a conflict \[m\] (≥ 0).
@@ -115,8 +127,17 @@ impl DetectorParams {
                 ),
             ));
         }
+        let neighbour_inner_radius_m =
+            p.positive("conflict_detector.neighbour_inner_radius_m", "m")?;
+        if neighbour_inner_radius_m < inner_radius_m {
+            return Err(p.invalid_relation(
+                "conflict_detector.neighbour_inner_radius_m",
+                &format!("≥ conflict_detector.inner_radius_m = {inner_radius_m} [m]"),
+            ));
+        }
         Ok(Self {
             inner_radius_m,
+            neighbour_inner_radius_m,
             warning_time_s: p.positive("conflict_detector.warning_time_s", "s")?,
             conflict_margin_m: p.non_negative("conflict_detector.conflict_margin_m", "m")?,
             plan_margin_m: p.non_negative("conflict_detector.plan_margin_m", "m")?,
@@ -256,6 +277,16 @@ pub fn detect(
             time_to_min_s: t_min,
             blocks_path: false,
         };
+        if kind == ObjectKind::Uav
+            && matches!(region, Region::Middle | Region::Outer)
+            && distance <= params.neighbour_inner_radius_m
+        {
+            // A pair whose plans fail farther out than R_i: the reactive layer now.
+            let on_plan = min_along(&plan);
+            if on_plan.0 <= plan_threshold {
+                return Some(make(Region::Inner, on_plan));
+            }
+        }
         if matches!(region, Region::Collision | Region::Inner) {
             let on_plan = min_along(&plan);
             if region == Region::Collision || on_plan.0 <= plan_threshold {
@@ -367,6 +398,7 @@ mod tests {
     };
     const PARAMS: DetectorParams = DetectorParams {
         inner_radius_m: 55.0,
+        neighbour_inner_radius_m: 55.0,
         warning_time_s: 5.0,
         conflict_margin_m: 5.0,
         plan_margin_m: 1.0,
@@ -518,6 +550,17 @@ mod tests {
             DetectorParams::from_params(&p).unwrap().inner_radius_m,
             70.0
         );
+        p.set(
+            "conflict_detector.neighbour_inner_radius_m",
+            ParamValue::Double(69.0),
+            "-p",
+        );
+        let e = DetectorParams::from_params(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("conflict_detector.neighbour_inner_radius_m")
+                && e.contains("≥ conflict_detector.inner_radius_m = 70"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -610,6 +653,52 @@ mod tests {
         );
         // A plan that flies straight on fails: inner again.
         assert!(run_with_plan(own, &straight(own, 50), &[], &[building]).inner);
+    }
+
+    #[test]
+    fn a_neighbour_whose_plan_fails_within_the_neighbour_inner_radius_is_inner() {
+        // Head-on neighbours 60 m (Ω_m: 61–69 m away) and 72 m (Ω_o: 73–79 m) ahead;
+        // the plan in force is tracking, straight on.
+        let params = DetectorParams {
+            neighbour_inner_radius_m: 90.0,
+            ..PARAMS
+        };
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let region = |params: &DetectorParams, x: f64, y: f64| {
+            let s = run_with_params(
+                params,
+                own,
+                &[],
+                &[intent(2, 100, UavState::new(x, y, PI))],
+                &[],
+            );
+            assert_eq!(s.conflicts.len(), 1, "{s:?}");
+            let r = s.conflicts[0].region;
+            assert_eq!(
+                (s.inner, s.middle, s.outer),
+                (r == Region::Inner, r == Region::Middle, r == Region::Outer)
+            );
+            r
+        };
+        // 10 m abeam: the plan passes at 10 m ≤ R_s + 1 m (fails): inner out to 90 m.
+        assert_eq!(region(&params, 60.0, 10.0), Region::Inner);
+        assert_eq!(region(&params, 72.0, 10.0), Region::Inner);
+        // 33 m abeam: a conflict (≤ R_s + 5 m) the plan keeps clear of (> R_s + 1 m):
+        // the region's own layer.
+        assert_eq!(region(&params, 60.0, 33.0), Region::Middle);
+        assert_eq!(region(&params, 72.0, 33.0), Region::Outer);
+        // Off (= inner_radius_m): by distance alone.
+        assert_eq!(region(&PARAMS, 60.0, 10.0), Region::Middle);
+        // Not for other moving objects: a bird on the same line stays in Ω_m.
+        let bird = ObjectSnapshot {
+            id: 7,
+            kind: ObjectKind::Dynamic,
+            position: Point2::new(60.0, 10.0),
+            velocity: Vector2::new(-19.0, 0.0),
+            radius_m: 0.0,
+        };
+        let s = run_with_params(&params, own, &[], &[], &[bird]);
+        assert!(s.middle && !s.inner, "{s:?}");
     }
 
     #[test]
