@@ -101,7 +101,7 @@
   ros__parameters:
     reactive_guard:                    # geometric reactive law, inner layer (choices)
       gain_per_s: 2.0                  # k_ψ: saturates at ω_max unless near tangency (0.76 = ω_max/(π/4) never saturates; measured worse) [1/s]
-      head_on_tolerance_rad: 0.02      # |θ| below this is dead ahead: both turn right [rad]
+      head_on_tolerance_rad: 0.1       # |θ| below this is dead ahead: both turn right (0.02 let the two UAVs of a near head-on pair, whose θ differ slightly, turn opposite ways round) [rad]
       lookahead_s: 5.0                 # candidate manoeuvres are scored against every known object this far ahead [s]
       hold_step_s: 0.5                 # candidates turn at ±ω_max or ±ω_max/2 for multiples of this, then fly straight [s]
       safe_margin_m: 10.0              # a candidate keeping R_s + this from everything is safe; the law's is kept while safe [m]
