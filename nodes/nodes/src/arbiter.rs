@@ -5,7 +5,8 @@
 //! are in. Realtime: `stepping.deadline_s` after `state` of k (or as soon as all
 //! five are in) it decides with what answered: a missing layer counts as invalid,
 //! so the policy falls back to the next (a missing `conflicts` or `cmd/track` is
-//! replaced by the newest one received).
+//! replaced by the newest one received). A resent `state` makes it publish again
+//! what neighbours may still lack ([`RecentOutputs`]).
 
 use anyhow::Result;
 use hcas_core::{Layer, LayerCommand};
@@ -15,7 +16,7 @@ use hcas_runner::convert;
 use hcas_runner::fleet_params::SteppingMode;
 use hcas_runner::stack::{ArbiterInputs, ArbiterStage};
 
-use crate::lockstep::{Pending, StepClock};
+use crate::lockstep::{Pending, RecentOutputs, StepClock};
 use crate::params::ArbiterNodeParams;
 use crate::topics::{
     intent_depth, CMD, CMD_DMPC, CMD_REACTIVE, CMD_TRACK, CONFLICTS, DEPTH, FLEET_INTENT, STATE,
@@ -47,7 +48,7 @@ pub async fn run(mut node: RosNode<ArbiterNodeParams>) -> Result<()> {
     let mut clock = StepClock::new(c.stepping.timeout_s);
     // Realtime: the step being collected and its deadline.
     let mut deadline: Option<(u64, tokio::time::Instant)> = None;
-    let mut last: Option<(msg::HeadingRateCommand, msg::Intent)> = None;
+    let mut recent = RecentOutputs::default();
     let mut fallbacks = 0u64;
     loop {
         lp.catch_up(states.newest().map(|(k, _)| k));
@@ -125,7 +126,7 @@ pub async fn run(mut node: RosNode<ArbiterNodeParams>) -> Result<()> {
             // simulator has every cmd of k.
             intent_pub.publish_async(intent.clone()).await?;
             cmd_pub.publish_async(cmd.clone()).await?;
-            last = Some((cmd, intent));
+            recent.push(k, cmd, intent);
             lp.done(k);
             deadline = None;
             let keep = if lockstep { k + 1 } else { k };
@@ -140,9 +141,13 @@ pub async fn run(mut node: RosNode<ArbiterNodeParams>) -> Result<()> {
             _ = lp.shutdown.wait() => break,
             m = state_sub.recv() => {
                 let m = m?;
-                if lp.is_repeat(m.step) {
-                    if let Some((cmd, intent)) = &last {
+                // A resend: of the step done, or of the one waited for (its state in).
+                if lp.is_repeat(m.step) || (lockstep && states.has(m.step)) {
+                    let (cmd, intents) = recent.for_resend(m.step);
+                    for intent in intents {
                         intent_pub.publish_async(intent.clone()).await?;
+                    }
+                    if let Some(cmd) = cmd {
                         cmd_pub.publish_async(cmd.clone()).await?;
                     }
                 } else if lp.accepts(m.step) {

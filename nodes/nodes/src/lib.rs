@@ -22,7 +22,8 @@
 //! `stepping.timeout_s` after the first input of its step arrived is an error naming
 //! the node, the topic and the step. The simulator resends a step whose commands are
 //! slow to come, and a node receiving an input of a step it has done republishes
-//! that step's outputs, so messages lost while discovery completes cost a resend,
+//! that step's outputs (the arbiter its intent of the step before too, which
+//! neighbours need a step later), so messages lost while discovery completes cost a resend,
 //! not the run. In `realtime` the simulator advances every T of wall time, the
 //! layers answer each `state` with the newest data, and the arbiter publishes
 //! `cmd` `stepping.deadline_s` after `state` with the best layer that answered,

@@ -121,6 +121,51 @@ impl<M: Clone> FleetPending<M> {
     }
 }
 
+/// A node's outputs of its last two steps, for the simulator's resends. Neighbours
+/// need at step k the intents of k−1, so the arbiter resends more than the step it
+/// has done: when the resent step is the one done (k), the command of k and the
+/// intents of k−1 and k (a neighbour still at k lacks k−1's, one at k+1 lacks k's);
+/// when it is the step it waits for (k+1, its state already in), the intent of k
+/// (the neighbour that lacks it holds up k+1 for the whole fleet, this UAV included).
+#[derive(Debug)]
+pub struct RecentOutputs<C, I> {
+    previous: Option<(u64, I)>,
+    last: Option<(u64, C, I)>,
+}
+
+impl<C, I> Default for RecentOutputs<C, I> {
+    fn default() -> Self {
+        Self {
+            previous: None,
+            last: None,
+        }
+    }
+}
+
+impl<C, I> RecentOutputs<C, I> {
+    /// Step `step` is done with these outputs.
+    pub fn push(&mut self, step: u64, cmd: C, intent: I) {
+        self.previous = self.last.take().map(|(k, _, i)| (k, i));
+        self.last = Some((step, cmd, intent));
+    }
+
+    /// What to publish again on a resend of `step`: the command (when `step` is the
+    /// step done) and the intents, oldest first.
+    pub fn for_resend(&self, step: u64) -> (Option<&C>, Vec<&I>) {
+        let Some((k, cmd, intent)) = &self.last else {
+            return (None, Vec::new());
+        };
+        if step == *k {
+            let previous = self.previous.as_ref().map(|(_, i)| i);
+            (Some(cmd), previous.into_iter().chain([intent]).collect())
+        } else if step == k + 1 {
+            (None, vec![intent])
+        } else {
+            (None, Vec::new())
+        }
+    }
+}
+
 /// The timeout of one lockstep step: an input missing `timeout` after the node
 /// started waiting for step k is an error.
 #[derive(Debug, Clone, Copy)]
@@ -186,5 +231,26 @@ mod tests {
         assert_eq!(f.newest_each(), vec!["three", "one@8", "two"]);
         f.prune_before(8);
         assert!(f.in_fleet_order(7).is_empty());
+    }
+
+    #[test]
+    fn a_resend_gives_the_intents_neighbours_may_still_lack() {
+        let mut r = RecentOutputs::default();
+        assert_eq!(r.for_resend(0), (None, vec![]));
+        r.push(0, "cmd0", "intent0");
+        // Step 0 resent: its command and intent (there is no step −1).
+        assert_eq!(r.for_resend(0), (Some(&"cmd0"), vec![&"intent0"]));
+        r.push(1, "cmd1", "intent1");
+        // Step 1 done and resent: a neighbour may still wait for step 1 (needs intent 0)
+        // or for step 2 (needs intent 1).
+        assert_eq!(
+            r.for_resend(1),
+            (Some(&"cmd1"), vec![&"intent0", &"intent1"])
+        );
+        // Waiting for step 2 (its state resent): a neighbour lacking intent 1 holds it up.
+        assert_eq!(r.for_resend(2), (None, vec![&"intent1"]));
+        // Older or later steps: nothing of use.
+        assert_eq!(r.for_resend(0), (None, vec![]));
+        assert_eq!(r.for_resend(3), (None, vec![]));
     }
 }
