@@ -95,7 +95,7 @@
       early_range_m: 200.0             # moving objects beyond R_o up to this range, predicted to conflict, are Ω_o conflicts (≤ R_o: off) [m]
       resolution_deviation_m: 1.0      # a resolution is in force when the flown plan departs from tracking by more than this [m]
       release_margin_m: 0.0            # hysteresis: with a resolution in force, tracking must clear R_s + conflict margin + this [m]
-      neighbour_release_margin_m: 5.0  # hysteresis for a neighbour UAV, added to release_margin_m [m]
+      neighbour_release_margin_m: 5.0  # hysteresis for a neighbour UAV closing on this one, added to release_margin_m [m]
 
 /**/reactive_guard:
   ros__parameters:

@@ -43,11 +43,24 @@
 //! from 39 m to 8 m in 1.4 s, and handed over at 67–70 m the reactive layer passed at
 //! 29–30 m (held-out seeds 160 and 177). Other objects keep their region by distance.
 //!
+//! **A neighbour resolving too** (a choice of this project): whether resuming
+//! tracking would conflict with a neighbour whose intent of k−1 is a resolution
+//! (DMPC or reactive) is judged against that intent and against the neighbour flying
+//! straight on from its state at k: it may resume tracking at the step this UAV does,
+//! when its intent (turning away) no longer holds. Judged on the intent alone, the two
+//! UAVs of a pair released each other the step after both turned away, tracked into
+//! conflict again, and alternated between the reactive layer and tracking step by step
+//! for 17 s, 240 m off their paths (seed 1, UAVs 1 and 5).
+//!
 //! While a resolution is in force (the plan departs from the tracking roll-out by
 //! more than `resolution_deviation_m`), tracking must clear R_s +
 //! `conflict_margin_m` + `release_margin_m` to release a conflict, and +
-//! `neighbour_release_margin_m` more for a neighbour UAV (whose own resolution
-//! reacts to this UAV's: releasing at the boundary made the pair's conflict flicker).
+//! `neighbour_release_margin_m` more for a neighbour UAV closing on this one (whose
+//! own resolution reacts to this UAV's: releasing at the boundary made the pair's
+//! conflict flicker). A pair not closing (range rate ≥ 0 on the current velocities)
+//! is not held by that margin: two UAVs abreast at 39–40 m, each one's reactive law
+//! answering ≈ 0 (relative velocity ⊥ line of sight), flew on side by side for 60 s,
+//! 960 m off their paths (seed 75).
 //! Its region sets a flag: inner (Ω_i or a collision), middle (Ω_m), outer (Ω_o).
 //!
 //! **Early warning of moving objects** (a choice of this project): a neighbour UAV
@@ -72,7 +85,7 @@ use hcas_core::intent::Intent;
 use hcas_core::params::{ParamError, ParamSet};
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::{Region, RegionParams};
-use hcas_core::{ObjectKind, ObjectSnapshot, UavState, VehicleParams};
+use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState, VehicleParams};
 use nalgebra::Point2;
 
 /// Detector parameters (`conflict_detector.*`).
@@ -110,7 +123,7 @@ pub struct DetectorParams {
     /// tracking keeps R_s + `conflict_margin_m` + this \[m\] (≥ 0): hysteresis, so
     /// the layers do not alternate step by step at the boundary.
     pub release_margin_m: f64,
-    /// Added to `release_margin_m` for a neighbour UAV \[m\] (≥ 0).
+    /// Added to `release_margin_m` for a neighbour UAV closing on this one \[m\] (≥ 0).
     pub neighbour_release_margin_m: f64,
 }
 
@@ -236,23 +249,29 @@ pub fn detect(
         .iter()
         .zip(&tracking)
         .any(|(a, b)| (a - b).norm() > params.resolution_deviation_m);
-    // Separation that resuming tracking must keep from an object of `kind`.
-    let tracking_threshold = |kind: ObjectKind| {
+    // Separation that resuming tracking must keep from an object of `kind`; a
+    // neighbour's release margin holds only while the pair closes.
+    let tracking_threshold = |kind: ObjectKind, closing: bool| {
         let release = match (resolving, kind) {
             (false, _) => 0.0,
-            (true, ObjectKind::Uav) => params.release_margin_m + params.neighbour_release_margin_m,
+            (true, ObjectKind::Uav) if closing => {
+                params.release_margin_m + params.neighbour_release_margin_m
+            }
             (true, _) => params.release_margin_m,
         };
         regions.radius_safe_m + params.conflict_margin_m + release
     };
     let plan_threshold = regions.radius_safe_m + params.plan_margin_m;
-    // One object: `other(j)` is its predicted centre at step k + j.
+    // One object: `other(j)` is its predicted centre at step k + j; `resumed(j)`,
+    // where given, another prediction the tracking tests must clear as well.
     let assess = |id: u32,
                   kind: ObjectKind,
                   distance: f64,
                   radius: f64,
                   early: f64,
-                  other: &dyn Fn(usize) -> Point2<f64>|
+                  other: &dyn Fn(usize) -> Point2<f64>,
+                  resumed: Option<&dyn Fn(usize) -> Point2<f64>>,
+                  closing: bool|
      -> Option<Conflict> {
         let mut region = regions.classify(distance);
         if distance > regions.radius_outer_m && distance <= early {
@@ -264,9 +283,25 @@ pub fn detect(
         ) {
             return None;
         }
-        let min_along = |own: &[Point2<f64>]| {
+        let min_of = |own: &[Point2<f64>], other: &dyn Fn(usize) -> Point2<f64>| {
             let o: Vec<Point2<f64>> = (0..own.len()).map(other).collect();
             geometry::min_distance(own, &o, radius, period_s)
+        };
+        let min_along = |own: &[Point2<f64>]| min_of(own, other);
+        // Resuming tracking is judged against both predictions of the object.
+        let min_tracking = || {
+            let on_intent = min_of(&tracking, other);
+            match resumed {
+                Some(r) => {
+                    let on_resumed = min_of(&tracking, r);
+                    if on_resumed.0 < on_intent.0 {
+                        on_resumed
+                    } else {
+                        on_intent
+                    }
+                }
+                None => on_intent,
+            }
         };
         let make = |region: Region, (d_min, t_min): (f64, f64)| Conflict {
             object_id: id,
@@ -295,22 +330,33 @@ pub fn detect(
             // The plan in force keeps clear: while resuming tracking would still
             // conflict, the middle layer keeps an obstacle, the inner layer a
             // neighbour (see the crate doc).
-            let on_tracking = min_along(&tracking);
+            let on_tracking = min_tracking();
             let keep = if kind == ObjectKind::Uav {
                 Region::Inner
             } else {
                 Region::Middle
             };
-            return (on_tracking.0 <= tracking_threshold(kind)).then(|| make(keep, on_tracking));
+            return (on_tracking.0 <= tracking_threshold(kind, closing))
+                .then(|| make(keep, on_tracking));
         }
         let on_tracking = min_along(&tracking);
-        (on_tracking.0 <= tracking_threshold(kind)).then(|| make(region, on_tracking))
+        (on_tracking.0 <= tracking_threshold(kind, closing)).then(|| make(region, on_tracking))
     };
     let mut conflicts = Vec::new();
 
     for intent in inputs.intents.iter().filter(|i| i.uav_id != inputs.own_id) {
         let distance = (intent.position_at(inputs.step) - tracking[0]).norm();
         let at = |j: usize| intent.position_at(inputs.step + j as u64);
+        // A neighbour resolving a conflict may resume tracking when this UAV does:
+        // straight on from its state at k stands for that unknown roll-out.
+        let (p0, v0) = (
+            intent.position_at(inputs.step),
+            intent.velocity_at(inputs.step),
+        );
+        let straight = |j: usize| p0 + v0 * (j as f64 * period_s);
+        let resolving = matches!(intent.layer, Layer::Dmpc | Layer::Reactive);
+        let own_velocity = inputs.own.velocity(vehicle.speed_m_s);
+        let closing = (p0 - tracking[0]).dot(&(v0 - own_velocity)) < 0.0;
         if let Some(c) = assess(
             intent.uav_id,
             ObjectKind::Uav,
@@ -318,6 +364,8 @@ pub fn detect(
             0.0,
             params.early_range_m,
             &at,
+            resolving.then_some(&straight as &dyn Fn(usize) -> Point2<f64>),
+            closing,
         ) {
             conflicts.push(c);
         }
@@ -330,7 +378,7 @@ pub fn detect(
             params.early_range_m
         };
         let at = |j: usize| o.position + o.velocity * (j as f64 * period_s);
-        if let Some(c) = assess(o.id, o.kind, distance, o.radius_m, early, &at) {
+        if let Some(c) = assess(o.id, o.kind, distance, o.radius_m, early, &at, None, true) {
             conflicts.push(c);
         } else if o.kind == ObjectKind::Static && distance > regions.radius_middle_m {
             if let Some(c) = blocking(inputs, o, distance, params, regions, vehicle) {
@@ -380,7 +428,6 @@ fn blocking(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hcas_core::Layer;
     use nalgebra::Vector2;
     use std::f64::consts::PI;
 
@@ -702,11 +749,12 @@ mod tests {
     }
 
     #[test]
-    fn a_resolution_in_force_keeps_a_neighbour_with_the_neighbour_release_margin() {
+    fn a_resolution_in_force_keeps_a_closing_neighbour_with_the_neighbour_release_margin() {
         let own = UavState::new(0.0, 0.0, 0.0);
-        // A neighbour flying alongside 40 m to the left, and a building whose centre the
-        // tracking roll-out passes 40 m from: R_s + 10 m, clear of R_s + 5 m.
-        let neighbour = [intent(2, 100, UavState::new(0.0, 40.0, 0.0))];
+        // A neighbour 40 m to the left closing at 0.02 rad: in the 5 s of τ_w the
+        // tracking roll-out comes to 40 − 95·sin 0.02 = 38.10 m of it, R_s + 8.1 m, clear
+        // of R_s + 5 m. A building whose centre tracking passes 40 m from.
+        let closing = [intent(2, 100, UavState::new(0.0, 40.0, -0.02))];
         let building = ObjectSnapshot {
             id: 101,
             kind: ObjectKind::Static,
@@ -716,26 +764,67 @@ mod tests {
         };
         // A resolution in force: the plan turns right, away from both.
         let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
-        let detect_with = |neighbour_release_margin_m: f64, plan: &[UavState]| {
+        let detect_with = |neighbour_release_margin_m: f64, plan: &[UavState], n: &[Intent]| {
             let params = DetectorParams {
                 neighbour_release_margin_m,
                 ..PARAMS
             };
-            run_with_params(&params, own, plan, &neighbour, &[building])
+            run_with_params(&params, own, plan, n, &[building])
         };
-        // Without hysteresis both are released: tracking keeps R_s + 10 > R_s + 5.
-        assert!(!detect_with(0.0, &plan).any());
-        // With 10 m for neighbours the neighbour is kept (40 ≤ 30 + 5 + 10), as an
+        // Without hysteresis both are released: tracking keeps more than R_s + 5 m.
+        assert!(!detect_with(0.0, &plan, &closing).any());
+        // With 10 m for neighbours the neighbour is kept (38.1 ≤ 30 + 5 + 10), as an
         // inner conflict although the plan keeps clear (a neighbour stays with the
         // reactive layer); the building is still released.
-        let s = detect_with(10.0, &plan);
+        let s = detect_with(10.0, &plan, &closing);
         assert_eq!(s.conflicts.len(), 1, "{s:?}");
         let c = s.conflicts[0];
         assert_eq!((c.object_id, c.region), (2, Region::Inner));
         assert!(s.inner && !s.middle, "{s:?}");
-        assert!((c.predicted_min_distance_m - 40.0).abs() < 1e-6, "{c:?}");
+        let expected = 40.0 - 95.0 * 0.02_f64.sin();
+        assert!(
+            (c.predicted_min_distance_m - expected).abs() < 0.05,
+            "{c:?}"
+        );
         // No resolution in force (tracking is flown): no hysteresis, no conflict.
-        assert!(!detect_with(10.0, &[]).any());
+        assert!(!detect_with(10.0, &[], &closing).any());
+        // A neighbour abreast at 40 m, not closing: the margin does not hold it (a pair
+        // abreast in the band, the reactive law answering ≈ 0, flew on side by side).
+        let abreast = [intent(2, 100, UavState::new(0.0, 40.0, 0.0))];
+        assert!(!detect_with(10.0, &plan, &abreast).any());
+    }
+
+    #[test]
+    fn a_neighbour_resolving_too_is_released_only_if_its_straight_course_keeps_clear() {
+        // A neighbour 45 m to the left (Ω_i) converging at 0.4 rad, and its intent of
+        // k−1: turning away (left) at ω_max. Own plan in force: turning away (right).
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let start = UavState::new(0.0, 45.0, -0.4);
+        let away = |layer: Layer| Intent {
+            uav_id: 2,
+            step: 99,
+            layer,
+            dt_s: 0.1,
+            speed_m_s: 19.0,
+            state: start,
+            predicted: VEHICLE.rollout(&start, &[0.6; 61]),
+            controls: vec![0.6; 61],
+        };
+        let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
+        // Its intent tracking: the two turns keep both the plan and resuming tracking
+        // clear (about 42 m > R_s + 5 m): released.
+        let tracking = run_with_plan(own, &plan, &[away(Layer::Track)], &[]);
+        assert!(!tracking.any(), "{tracking:?}");
+        // Its intent a resolution (reactive or DMPC): it may resume tracking when this
+        // UAV does; straight on from k it comes within about 16 m of the tracking
+        // roll-out, so the pair stays with the reactive layer.
+        for layer in [Layer::Reactive, Layer::Dmpc] {
+            let s = run_with_plan(own, &plan, &[away(layer)], &[]);
+            assert!(s.inner && !s.middle && !s.outer, "{layer:?}: {s:?}");
+            let c = s.conflicts[0];
+            assert_eq!((c.object_id, c.region), (2, Region::Inner));
+            assert!(c.predicted_min_distance_m < 20.0, "{c:?}");
+        }
     }
 
     #[test]
