@@ -43,7 +43,7 @@
 //! from 39 m to 8 m in 1.4 s, and handed over at 67–70 m the reactive layer passed at
 //! 29–30 m (held-out seeds 160 and 177). Other objects keep their region by distance.
 //!
-//! **A neighbour resolving too** (a choice of this project): whether resuming
+//! **A neighbour resolving too** (a choice of this project): in Ω_i, whether resuming
 //! tracking would conflict with a neighbour whose intent of k−1 is a resolution
 //! (DMPC or reactive) is judged against that intent and against the neighbour flying
 //! straight on from its state at k: it may resume tracking at the step this UAV does,
@@ -263,7 +263,8 @@ pub fn detect(
     };
     let plan_threshold = regions.radius_safe_m + params.plan_margin_m;
     // One object: `other(j)` is its predicted centre at step k + j; `resumed(j)`,
-    // where given, another prediction the tracking tests must clear as well.
+    // where given, another prediction that resuming tracking must clear in Ω_i (the
+    // keep test); `closing`: whether a neighbour's release margin applies.
     let assess = |id: u32,
                   kind: ObjectKind,
                   distance: f64,
@@ -288,20 +289,13 @@ pub fn detect(
             geometry::min_distance(own, &o, radius, period_s)
         };
         let min_along = |own: &[Point2<f64>]| min_of(own, other);
-        // Resuming tracking is judged against both predictions of the object.
+        // Resuming tracking, judged against both predictions of the object.
         let min_tracking = || {
             let on_intent = min_of(&tracking, other);
-            match resumed {
-                Some(r) => {
-                    let on_resumed = min_of(&tracking, r);
-                    if on_resumed.0 < on_intent.0 {
-                        on_resumed
-                    } else {
-                        on_intent
-                    }
-                }
-                None => on_intent,
-            }
+            resumed
+                .map(|r| min_of(&tracking, r))
+                .filter(|on_resumed| on_resumed.0 < on_intent.0)
+                .unwrap_or(on_intent)
         };
         let make = |region: Region, (d_min, t_min): (f64, f64)| Conflict {
             object_id: id,
@@ -344,18 +338,19 @@ pub fn detect(
     };
     let mut conflicts = Vec::new();
 
+    let own_velocity = inputs.own.velocity(vehicle.speed_m_s);
     for intent in inputs.intents.iter().filter(|i| i.uav_id != inputs.own_id) {
-        let distance = (intent.position_at(inputs.step) - tracking[0]).norm();
-        let at = |j: usize| intent.position_at(inputs.step + j as u64);
-        // A neighbour resolving a conflict may resume tracking when this UAV does:
-        // straight on from its state at k stands for that unknown roll-out.
+        // The neighbour at k, as its intent of k−1 predicts it.
         let (p0, v0) = (
             intent.position_at(inputs.step),
             intent.velocity_at(inputs.step),
         );
+        let distance = (p0 - tracking[0]).norm();
+        let at = |j: usize| intent.position_at(inputs.step + j as u64);
+        // A neighbour resolving a conflict may resume tracking when this UAV does:
+        // straight on from its state at k stands for that unknown roll-out.
         let straight = |j: usize| p0 + v0 * (j as f64 * period_s);
         let resolving = matches!(intent.layer, Layer::Dmpc | Layer::Reactive);
-        let own_velocity = inputs.own.velocity(vehicle.speed_m_s);
         let closing = (p0 - tracking[0]).dot(&(v0 - own_velocity)) < 0.0;
         if let Some(c) = assess(
             intent.uav_id,
