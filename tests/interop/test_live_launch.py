@@ -40,7 +40,7 @@ pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_:DeprecationWarning"
 SCENARIO = ROOT / "params" / "scenarios" / "paper.yaml"
 UAVS = [1, 2, 3, 4, 5]
 NODES_PER_UAV = ["path_planner", "conflict_detector", "dmpc_controller", "reactive_guard", "arbiter"]
-# Every topic of the fleet and its type (DESIGN.md; nodes/nodes/src/topics.rs).
+# Every topic of the fleet and its type (DESIGN.md; nodes/ros_nodes/src/topics.rs).
 PER_UAV_TOPICS = {
     "state": "hcas_msgs/msg/UavState",
     "detections": "hcas_msgs/msg/ObstacleArray",
@@ -130,7 +130,7 @@ NODES = ("sensing_sim", *NODES_PER_UAV)
 
 def node_errors(output):
     """The lines in which a node reported the error it exited with (`<node>: <error>`,
-    see `hcas_nodes::node_main`), which a backtrace can push out of the output's tail."""
+    see `hcas_ros_nodes::node_main`), which a backtrace can push out of the output's tail."""
     prefixes = tuple(f"{n}: " for n in NODES)
     lines = [line for line in output.splitlines() if line.startswith(prefixes)]
     return "".join(f"{line}\n" for line in lines) + ("...\n" if lines else "")

@@ -1,5 +1,5 @@
 # Two UAVs on the same rounded square flown in opposite directions: they meet head-on
-# about every 16 s. The realtime DDS test (nodes/nodes/tests/dds.rs) flies it with one
+# about every 16 s. The realtime DDS test (nodes/ros_nodes/tests/dds.rs) flies it with one
 # UAV's dmpc_controller killed mid-run. Units in the key names: metres, m/s, radians.
 name: head_on_pair
 seed: 3

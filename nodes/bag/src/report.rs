@@ -1,7 +1,7 @@
 //! The metrics of a run computed from its bag alone.
 //!
 //! The frames are rebuilt exactly as the in-process runner builds them
-//! (`nodes/runner/src/run.rs`, `fn frame`), one per step k = 0..=steps:
+//! (`nodes/experiment/src/run.rs`, `fn frame`), one per step k = 0..=steps:
 //! - each UAV's pose and heading rate (the rate applied over the step that ended at k)
 //!   from `/uav<i>/state` with `step == k`;
 //! - its layer from the arbiter's `/uav<i>/cmd` with `step == k − 1` (the command

@@ -1,6 +1,6 @@
 //! DMPC step timing over closed-loop encounters, with OSQP solving the same QPs.
 //!
-//! `cargo bench -p dmpc_controller` prints Markdown tables. Every configuration
+//! `cargo bench -p hcas_dmpc_controller` prints Markdown tables. Every configuration
 //! (N = 20, 40 × 0, 2, 4 neighbours, always 3 obstacles) flies `DMPC_BENCH_EPISODES`
 //! (default 120) seeded encounters, cycling through head-on (a quarter of them
 //! exactly collinear), crossing, overtaking (a slow non-cooperative object ahead
@@ -18,15 +18,15 @@ use std::f64::consts::{FRAC_PI_4, PI};
 use std::path::Path;
 use std::time::Instant;
 
-use dmpc_controller::{DmpcController, DmpcInputs, DmpcParams, RecordedQp};
 use hcas_core::intent::Intent;
 use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::params::{ParamFile, ParamSet};
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
+use hcas_dmpc_controller::{DmpcController, DmpcInputs, DmpcParams, RecordedQp};
+use hcas_path_planner::plos::{self, PlosParams};
 use nalgebra::{Point2, Vector2};
-use path_planner::plos::{self, PlosParams};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -278,7 +278,7 @@ fn osqp_settings() -> osqp::Settings {
         .adaptive_rho_interval(Some(25))
 }
 
-fn csc(m: &dmpc_controller::CscMatrix<f64>) -> osqp::CscMatrix<'_> {
+fn csc(m: &hcas_dmpc_controller::CscMatrix<f64>) -> osqp::CscMatrix<'_> {
     osqp::CscMatrix {
         nrows: m.m,
         ncols: m.n,

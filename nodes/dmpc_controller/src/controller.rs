@@ -12,8 +12,8 @@ use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
+use hcas_path_planner::plos::{self, PlosParams};
 use nalgebra::{Rotation2, Vector2};
-use path_planner::plos::{self, PlosParams};
 
 use crate::params::DmpcParams;
 use crate::prediction::{Class, Track};

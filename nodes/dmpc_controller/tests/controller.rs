@@ -7,12 +7,12 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use common::{circle_path, straight_path, Setup};
-use dmpc_controller::{reference_trajectory, DmpcInputs, DmpcOutput, SolveStatus};
 use hcas_core::angle::wrap_angle;
 use hcas_core::intent::Intent;
 use hcas_core::kinematics::UavState;
 use hcas_core::path::ClosedPath;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
+use hcas_dmpc_controller::{reference_trajectory, DmpcInputs, DmpcOutput, SolveStatus};
 use nalgebra::{Point2, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -357,7 +357,7 @@ fn over_budget_or_non_finite_is_invalid_but_still_finite() {
     );
     assert_sane(&out, &setup);
     // The plan is then the warm start: PLOS tracking.
-    let track = path_planner::plos::track(&start, &line, &setup.plos, &v);
+    let track = hcas_path_planner::plos::track(&start, &line, &setup.plos, &v);
     assert_eq!(out.heading_rate_rad_s, track.heading_rate_rad_s);
 
     let setup = Setup::paper();
@@ -421,10 +421,14 @@ fn qp_size_and_horizon_checks() {
     assert_eq!((variables, rows), (n * (4 + s), n * (5 + s)));
     // τ_w beyond the horizon is refused.
     setup.dmpc.warning_time_s = n as f64 * setup.vehicle.period_s + 1.0;
-    let e =
-        dmpc_controller::DmpcController::new(setup.dmpc, setup.vehicle, &setup.regions, setup.plos)
-            .unwrap_err()
-            .to_string();
+    let e = hcas_dmpc_controller::DmpcController::new(
+        setup.dmpc,
+        setup.vehicle,
+        &setup.regions,
+        setup.plos,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("dmpc.warning_time_s") && e.contains("horizon"),
         "{e}"

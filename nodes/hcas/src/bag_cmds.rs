@@ -12,18 +12,19 @@ use hcas_core::path::ClosedPath;
 use hcas_core::regions::RegionParams;
 use hcas_core::scenario::{Scenario, ScenarioFile};
 use hcas_core::ObjectSnapshot;
+use hcas_experiment::run::{RunObserver, StepRecord};
+use hcas_experiment::table;
 use hcas_msgs::msg;
 use hcas_msgs::RosMessage;
-use hcas_nodes::recorder::{fleet_topics, RecordTopic};
-use hcas_nodes::topics;
-use hcas_nodes::viz::{fleet_markers, reference_marker, UavView};
-use hcas_runner::convert;
-use hcas_runner::run::{RunObserver, StepRecord};
-use hcas_runner::sim::UavObservation;
-use hcas_runner::stack::{
+use hcas_ros_nodes::recorder::{fleet_topics, RecordTopic};
+use hcas_ros_nodes::topics;
+use hcas_ros_nodes::viz::{fleet_markers, reference_marker, UavView};
+use hcas_stack::convert;
+use hcas_stack::sim::UavObservation;
+use hcas_stack::stack::{
     ArbiterInputs, ArbiterStage, DetectorStage, DmpcStage, PlannerStage, ReactiveStage,
 };
-use hcas_runner::{table, FleetParams, Policy};
+use hcas_stack::{FleetParams, Policy};
 
 use crate::inputs::InputFiles;
 

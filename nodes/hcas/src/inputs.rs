@@ -6,7 +6,7 @@ use anyhow::{anyhow, Result};
 use clap::Args;
 use hcas_core::params::{ParamFile, ParamValue};
 use hcas_core::scenario::{Scenario, ScenarioFile};
-use hcas_runner::FleetParams;
+use hcas_stack::FleetParams;
 
 /// The repository root this binary was built from, so the defaults resolve from
 /// any working directory.

@@ -13,10 +13,11 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hcas_core::params::ParamValue;
 use hcas_core::scenario::SensingMode;
-use hcas_nodes::launch::{self, LaunchConfig, NodeProgram};
-use hcas_nodes::NodeKind;
-use hcas_runner::run::run_observed;
-use hcas_runner::{run, run_experiment, table, Policy, RunConfig};
+use hcas_experiment::run::run_observed;
+use hcas_experiment::{run, run_experiment, table, RunConfig};
+use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
+use hcas_ros_nodes::NodeKind;
+use hcas_stack::Policy;
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
@@ -267,7 +268,7 @@ fn main() -> Result<std::process::ExitCode> {
                 NodeKind::ALL.map(NodeKind::name).join(", ")
             )
         })?;
-        return Ok(hcas_nodes::node_main(kind, args));
+        return Ok(hcas_ros_nodes::node_main(kind, args));
     }
     // The recorder and replay nodes run in this process: the nodes' terminal logging
     // (RustDDS's discovery chatter held back, its known harmless errors dropped).
@@ -624,7 +625,7 @@ fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
         anyhow::bail!("--delay {}: expected seconds ≥ 0", a.delay);
     }
     let bag = bag_cmds::open_bag(&a.bag, false)?;
-    let cfg = hcas_nodes::replay::ReplayConfig {
+    let cfg = hcas_ros_nodes::replay::ReplayConfig {
         rate: a.rate,
         topics: a.topics,
         remaps,
@@ -645,7 +646,7 @@ fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
         .context("start tokio")?;
     let stats = rt.block_on(async {
         let shutdown = hcas_ros::Shutdown::install()?;
-        hcas_nodes::replay::replay(&bag, &cfg, &shutdown).await
+        hcas_ros_nodes::replay::replay(&bag, &cfg, &shutdown).await
     })?;
     let total: u64 = stats.messages.values().sum();
     println!(

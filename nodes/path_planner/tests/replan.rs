@@ -4,7 +4,7 @@
 //! (no DMPC, no reactive guard). Parameters come from `params/paper.yaml`.
 //!
 //! Each scenario prints its minimum separation and path-length overhead
-//! (`cargo test -p path_planner --test replan -- --nocapture`).
+//! (`cargo test -p hcas_path_planner --test replan -- --nocapture`).
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -14,9 +14,9 @@ use hcas_core::params::{ParamFile, ParamSet};
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::RegionParams;
 use hcas_core::{ObjectKind, ObjectSnapshot};
+use hcas_path_planner::plos::{self, PlosParams};
+use hcas_path_planner::{Detour, Outcome, PathPlanner, PlannerParams};
 use nalgebra::{Point2, Vector2};
-use path_planner::plos::{self, PlosParams};
-use path_planner::{Detour, Outcome, PathPlanner, PlannerParams};
 
 struct Setup {
     vehicle: VehicleParams,

@@ -1,0 +1,53 @@
+//! Seeded multi-test experiments: test t runs with seed `scenario.seed + t`, every
+//! test in parallel across the machine's cores.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use hcas_core::metrics::RunMetrics;
+use hcas_core::scenario::Scenario;
+use rayon::prelude::*;
+
+use crate::run::{run, LayerStats, RunConfig, RunError};
+use hcas_stack::fleet_params::FleetParams;
+
+/// One test of an experiment.
+#[derive(Debug, Clone)]
+pub struct TestResult {
+    /// 1-based test number.
+    pub test: usize,
+    pub seed: u64,
+    pub metrics: RunMetrics,
+    pub stats: LayerStats,
+}
+
+/// Runs `tests` seeded tests of `base` (its seed is replaced per test);
+/// `progress(steps_done_total)` may be called from several threads.
+pub fn run_experiment(
+    scenario: &Scenario,
+    params: &FleetParams,
+    base: &RunConfig,
+    tests: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<TestResult>, RunError> {
+    let done = AtomicU64::new(0);
+    (0..tests)
+        .into_par_iter()
+        .map(|t| {
+            let seed = scenario.spec.seed + t as u64;
+            let config = RunConfig {
+                seed,
+                keep_frames: false,
+                ..*base
+            };
+            let out = run(scenario, params, &config, |_| {
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1)
+            })?;
+            Ok(TestResult {
+                test: t + 1,
+                seed,
+                metrics: out.metrics,
+                stats: out.stats,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,224 @@
+//! One in-process run of a scenario.
+
+use hcas_core::intent::Intent;
+use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame};
+use hcas_core::path::ClosedPath;
+use hcas_core::scenario::{Scenario, SensingMode};
+use hcas_core::{Layer, ObjectSnapshot};
+use hcas_sensing_sim::PlacementError;
+use hcas_stack::Policy;
+
+use hcas_stack::fleet_params::FleetParams;
+use hcas_stack::sim::{SimStage, UavObservation};
+use hcas_stack::stack::{StackInputs, StackOutputs, UavStack};
+
+/// One UAV at step k, as [`RunObserver::on_step`] sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct UavStep<'a> {
+    pub id: u32,
+    /// What the simulator sent it at k (`state`, `detections`).
+    pub observation: &'a UavObservation,
+    /// What its five nodes answered at k.
+    pub outputs: &'a StackOutputs,
+    /// Its reference path after the planner's step k (what `reference_path` of k carries).
+    pub reference: &'a ClosedPath,
+}
+
+/// Everything that happened at step k of an in-process run: what the DDS nodes
+/// would publish, before the fleet advances to k+1.
+#[derive(Debug, Clone, Copy)]
+pub struct StepRecord<'a> {
+    pub step: u64,
+    /// Every object exactly (`/world/truth` at k).
+    pub truth: &'a [ObjectSnapshot],
+    /// Fleet order.
+    pub uavs: &'a [UavStep<'a>],
+}
+
+/// A per-step hook of [`run_observed`] (e.g. the bag writer of `hcas simulate`). It
+/// sees the run, never changes it.
+pub trait RunObserver {
+    /// Step k: the simulator's outputs at k and each UAV's nodes' answers.
+    fn on_step(&mut self, record: &StepRecord);
+    /// After the last step: the state the fleet reached (step `steps`), which the
+    /// simulator publishes once more (the final frame).
+    fn on_end(&mut self, step: u64, truth: &[ObjectSnapshot], observations: &[UavObservation]);
+}
+
+/// The observer that does nothing ([`run`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl RunObserver for NoObserver {
+    fn on_step(&mut self, _: &StepRecord) {}
+    fn on_end(&mut self, _: u64, _: &[ObjectSnapshot], _: &[UavObservation]) {}
+}
+
+/// What to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunConfig {
+    /// Overrides every arbiter's `arbiter.policy` when set.
+    pub policy: Option<Policy>,
+    pub sensing: SensingMode,
+    /// Control cycles to run.
+    pub steps: u64,
+    pub seed: u64,
+    /// Keep every frame (for plots); metrics never need them.
+    pub keep_frames: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Placement(#[from] PlacementError),
+    #[error("{origin}: the parameters list {params} UAVs, the scenario {scenario}")]
+    FleetMismatch {
+        origin: String,
+        params: usize,
+        scenario: usize,
+    },
+    #[error(transparent)]
+    Dmpc(#[from] hcas_dmpc_controller::DmpcError),
+}
+
+/// What the layers did during a run (not ground truth: runtime statistics).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LayerStats {
+    /// Steps on which a selected layer had no valid answer and the next one flew.
+    pub fallbacks: u64,
+    /// DMPC steps solved, of which invalid (failed or over budget).
+    pub dmpc_solves: u64,
+    pub dmpc_invalid: u64,
+    /// Longest DMPC step \[s\] (wall clock).
+    pub dmpc_max_solve_s: f64,
+    /// Changes of reference path (detours planned and left).
+    pub reference_changes: u64,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub config: RunConfig,
+    pub metrics: RunMetrics,
+    pub stats: LayerStats,
+    /// Frames k = 0..=steps when `keep_frames`, else empty.
+    pub frames: Vec<TruthFrame>,
+}
+
+/// Runs `config.steps` cycles; `progress(k)` is called after each step k.
+pub fn run(
+    scenario: &Scenario,
+    params: &FleetParams,
+    config: &RunConfig,
+    progress: impl FnMut(u64),
+) -> Result<RunOutput, RunError> {
+    run_observed(scenario, params, config, progress, &mut NoObserver)
+}
+
+/// [`run`], showing every step to `observer` (the results are the same).
+pub fn run_observed(
+    scenario: &Scenario,
+    params: &FleetParams,
+    config: &RunConfig,
+    mut progress: impl FnMut(u64),
+    observer: &mut dyn RunObserver,
+) -> Result<RunOutput, RunError> {
+    if params.uavs.len() != scenario.paths.len() {
+        return Err(RunError::FleetMismatch {
+            origin: scenario.origin.clone(),
+            params: params.uavs.len(),
+            scenario: scenario.paths.len(),
+        });
+    }
+    let mut sim = SimStage::new(scenario, &params.sim, config.sensing, config.seed)?;
+    let mut stacks = scenario
+        .spec
+        .uavs
+        .iter()
+        .zip(&scenario.paths)
+        .zip(&params.uavs)
+        .map(|((u, path), p)| {
+            let mut p = p.clone();
+            if let Some(policy) = config.policy {
+                p.policy = policy;
+            }
+            UavStack::new(u.id, path.clone(), p)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut metrics = MetricsAccumulator::new(
+        params.sim.regions.radius_safe_m,
+        params.sim.vehicle.period_s,
+        scenario.paths.clone(),
+    );
+    let mut stats = LayerStats::default();
+    let mut layers = vec![Layer::None; stacks.len()];
+    let mut frames = Vec::new();
+    let mut intents: Vec<Intent> = Vec::new();
+    let mut revisions = vec![0u32; stacks.len()];
+    let first = sim.frame(&layers);
+    metrics.add(&first);
+    if config.keep_frames {
+        frames.push(first);
+    }
+    for k in 0..config.steps {
+        let mut commands = Vec::with_capacity(stacks.len());
+        let mut next_intents = Vec::with_capacity(stacks.len());
+        let observations = sim.observe();
+        let mut outputs = Vec::with_capacity(stacks.len());
+        for (i, (stack, uav)) in stacks.iter_mut().zip(&observations).enumerate() {
+            let out = stack.step(&StackInputs {
+                step: k,
+                state: &uav.state,
+                last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
+                detections: &uav.detections,
+                intents: &intents,
+            });
+            stats.fallbacks += u64::from(out.decision.fallbacks > 0);
+            if out.dmpc.solve_time_s > 0.0 {
+                stats.dmpc_solves += 1;
+                stats.dmpc_invalid += u64::from(!out.dmpc.valid);
+                stats.dmpc_max_solve_s = stats.dmpc_max_solve_s.max(out.dmpc.solve_time_s);
+            }
+            if out.reference_revision != revisions[i] {
+                revisions[i] = out.reference_revision;
+                stats.reference_changes += 1;
+            }
+            commands.push(out.decision.command.heading_rate_rad_s);
+            layers[i] = out.decision.command.layer;
+            next_intents.push(out.intent.clone());
+            outputs.push(out);
+        }
+        let truth = sim.truth();
+        let uavs: Vec<UavStep> = observations
+            .iter()
+            .zip(&outputs)
+            .zip(&stacks)
+            .map(|((observation, outputs), stack)| UavStep {
+                id: stack.id,
+                observation,
+                outputs,
+                reference: stack.reference(),
+            })
+            .collect();
+        observer.on_step(&StepRecord {
+            step: k,
+            truth: &truth,
+            uavs: &uavs,
+        });
+        intents = next_intents;
+        sim.advance(&commands);
+        let f = sim.frame(&layers);
+        metrics.add(&f);
+        if config.keep_frames {
+            frames.push(f);
+        }
+        progress(k);
+    }
+    observer.on_end(config.steps, &sim.truth(), &sim.observe());
+    Ok(RunOutput {
+        config: *config,
+        metrics: metrics.finish(),
+        stats,
+        frames,
+    })
+}

@@ -1,8 +1,0 @@
-//! The `arbiter` ROS 2 node: `arbiter [--ros-args …]` (see the crate docs of `hcas_nodes`).
-
-fn main() -> std::process::ExitCode {
-    hcas_nodes::node_main(
-        hcas_nodes::NodeKind::Arbiter,
-        std::env::args().skip(1).collect(),
-    )
-}

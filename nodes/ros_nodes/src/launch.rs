@@ -1,0 +1,527 @@
+//! The launcher behind `hcas launch`: every node of a scenario as its own process
+//! (one DDS participant each: ros2-client delivers nothing between a publisher and
+//! a subscription of one participant unless loopback has multicast, and separate
+//! processes are what `ros2 launch` would start too), lockstep by default.
+//!
+//! Each node gets `--ros-args -r __ns:=/uav<i> --params-file <file>…` and its run
+//! parameters with `-p` (`uav_id`, `scenario_file`; the simulator also `seed`,
+//! `steps`, `sensing.mode`, `summary_file`). Parameter overrides for the whole
+//! fleet (`-p` of `hcas launch`, `--policy`, `--realtime`) go into one generated
+//! parameter file with a `/**` section, after being checked against every node
+//! (a node refuses a `-p` it does not read, rclcpp-style wildcard sections it
+//! ignores). Extra ROS arguments (`--ros-args -r arbiter:cmd/reactive:=cmd/alt`)
+//! go to every node, where node-targeted rules pick their node as in rcl.
+//!
+//! Discovery stays on loopback unless `network` is set (`HCAS_DDS_NETWORK=all`
+//! in the nodes' environment). When the simulator has flown every step the other
+//! nodes get SIGINT (then SIGKILL after 5 s), and the simulator's summary is read.
+//! SIGINT or SIGTERM to the launcher stops every node the same way (a recorded
+//! launch stops the simulator first, see [`Launch::stop`]); each node runs in a
+//! process group of its own, so Ctrl-C in a terminal reaches the launcher only. The
+//! two signal streams are created before the first node starts and live as long as
+//! the launch (a `tokio::signal::ctrl_c()` made afresh on each loop iteration lost a
+//! SIGINT that came between two polls).
+//! A node that exits before the simulator has finished ends a lockstep launch with an
+//! error naming it (the fleet would wait for it forever); in a realtime launch the run
+//! goes on without it — the arbiter falls back to the layers still answering — and the
+//! launcher logs a warning naming it.
+//!
+//! **Recording** ([`start_recorded`]): the launcher also runs the recorder node
+//! `/hcas_recorder` ([`crate::recorder`]) in its own process, writing
+//! `<bag dir>/<scenario>-<seed>-<UTC>.mcap`; the nodes get
+//! `stepping.wait_for_recorder:=true`, so the simulator starts step 0 once the
+//! recorder hears every topic, and exits (after which the other nodes are stopped)
+//! only once the recorder holds every topic up to the final step (the end handshake
+//! of [`crate::recorder`]). The bag is finished when the run ends, and also when the
+//! launch fails or is stopped by SIGINT/SIGTERM.
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::Duration;
+
+use anyhow::{anyhow, bail, Context, Result};
+use hcas_core::params::{overrides_file_text, ParamFile, ParamValue};
+use hcas_core::scenario::{ScenarioFile, SensingMode};
+use hcas_stack::fleet_params::SteppingMode;
+use hcas_stack::FleetParams;
+use tokio::io::{AsyncBufReadExt, BufReader};
+use tokio::process::{Child, Command};
+use tokio::signal::unix::{signal, Signal, SignalKind};
+
+use crate::recorder::{BagTarget, Recorder, RecorderConfig};
+use crate::sensing_sim::STOP_DRAIN;
+use crate::summary::RunSummary;
+use crate::NodeKind;
+use hcas_bag::{BagSummary, RunInfo};
+use hcas_ros::Network;
+
+/// How to run a node.
+#[derive(Debug, Clone)]
+pub enum NodeProgram {
+    /// `program args… <node name> --ros-args …` (`hcas node <name>`).
+    Dispatcher { program: PathBuf, args: Vec<String> },
+    /// `<dir>/<node name> --ros-args …`: the six node binaries.
+    Binaries { dir: PathBuf },
+}
+
+/// What to launch.
+#[derive(Debug, Clone)]
+pub struct LaunchConfig {
+    pub program: NodeProgram,
+    pub scenario_file: PathBuf,
+    /// `--params-file` files, in order.
+    pub params_files: Vec<PathBuf>,
+    /// Fleet-wide overrides (`name:=value` already parsed).
+    pub overrides: Vec<(String, ParamValue)>,
+    pub seed: Option<u64>,
+    pub steps: Option<u64>,
+    pub sensing: Option<SensingMode>,
+    /// More ROS arguments for every node (after `--ros-args`).
+    pub ros_args: Vec<String>,
+    /// Nodes not to start, as `/uav<i>/<node>` or `/sensing_sim` (another process
+    /// provides them, e.g. a replacement layer).
+    pub skip: Vec<String>,
+    /// Every interface instead of loopback only.
+    pub network: bool,
+    /// `ROS_DOMAIN_ID` of the nodes (inherited when `None`).
+    pub domain_id: Option<u16>,
+    /// `--log-level` of the nodes.
+    pub log_level: String,
+    /// Where the generated parameter file and the summary go.
+    pub work_dir: PathBuf,
+}
+
+impl LaunchConfig {
+    /// A launch of `scenario_file` with `params_files` and nothing else set: the
+    /// scenario's seed, steps and sensing, no overrides or extra ROS arguments, every
+    /// node started, loopback only, the inherited `ROS_DOMAIN_ID`, log level `warn`.
+    pub fn new(
+        program: NodeProgram,
+        scenario_file: PathBuf,
+        params_files: Vec<PathBuf>,
+        work_dir: PathBuf,
+    ) -> Self {
+        Self {
+            program,
+            scenario_file,
+            params_files,
+            overrides: vec![],
+            seed: None,
+            steps: None,
+            sensing: None,
+            ros_args: vec![],
+            skip: vec![],
+            network: false,
+            domain_id: None,
+            log_level: "warn".into(),
+            work_dir,
+        }
+    }
+}
+
+/// A launched fleet.
+pub struct Launch {
+    pub sim: Child,
+    /// `(fully qualified node name, process)`, the simulator excluded.
+    pub nodes: Vec<(String, Child)>,
+    pub summary_file: PathBuf,
+    pub steps: u64,
+    /// `stepping.mode` is `realtime`: a node other than the simulator may exit early.
+    pub realtime: bool,
+    /// Nodes that exited before the run ended (realtime only), with how.
+    pub lost: Vec<(String, std::process::ExitStatus)>,
+    /// The recorder of [`start_recorded`].
+    pub recorder: Option<Recorder>,
+    /// SIGINT/SIGTERM to the launcher.
+    signals: Signals,
+}
+
+/// The launcher's SIGINT and SIGTERM streams: registered when created, so a signal
+/// that arrives while no one is polling is kept for the next poll.
+struct Signals {
+    interrupt: Signal,
+    terminate: Signal,
+}
+
+impl Signals {
+    fn install() -> Result<Self> {
+        Ok(Self {
+            interrupt: signal(SignalKind::interrupt()).context("install the SIGINT handler")?,
+            terminate: signal(SignalKind::terminate()).context("install the SIGTERM handler")?,
+        })
+    }
+
+    /// Resolves at the next SIGINT or SIGTERM (or one that came since the last call):
+    /// the reason to stop.
+    async fn next(&mut self) -> anyhow::Error {
+        tokio::select! {
+            _ = self.interrupt.recv() => anyhow!("interrupted"),
+            _ = self.terminate.recv() => anyhow!("terminated (SIGTERM)"),
+        }
+    }
+}
+
+/// The node's fully qualified name.
+pub fn node_fqn(uav: Option<u32>, kind: NodeKind) -> String {
+    match uav {
+        Some(i) => format!("/uav{i}/{}", kind.name()),
+        None => format!("/{}", kind.name()),
+    }
+}
+
+/// Checks the parameters against every node, writes the overrides file and starts
+/// every node (the simulator last).
+pub fn start(cfg: &LaunchConfig) -> Result<Launch> {
+    let (signals, spec, fleet) = prepare(cfg)?;
+    start_resolved(cfg, &spec, &fleet, signals)
+}
+
+/// What a launch does before it starts anything: installs the signal handlers,
+/// checks that DDS can discover on the network chosen, and loads the scenario and
+/// the fleet's parameters — the same resolution the in-process runner does
+/// (unknown keys, bad values), once.
+fn prepare(cfg: &LaunchConfig) -> Result<(Signals, ScenarioFile, FleetParams)> {
+    let signals = Signals::install()?;
+    if !cfg.network && hcas_ros::loopback_multicast() == Some(false) {
+        bail!("{}", hcas_ros::LOOPBACK_WITHOUT_MULTICAST);
+    }
+    let (spec, fleet) = resolve(cfg)?;
+    Ok((signals, spec, fleet))
+}
+
+/// [`start`] with what [`prepare`] returned.
+fn start_resolved(
+    cfg: &LaunchConfig,
+    spec: &ScenarioFile,
+    fleet: &FleetParams,
+    signals: Signals,
+) -> Result<Launch> {
+    std::fs::create_dir_all(&cfg.work_dir)
+        .with_context(|| format!("create {}", cfg.work_dir.display()))?;
+    let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
+    std::fs::write(&overrides_file, overrides_file_text(&cfg.overrides))
+        .with_context(|| format!("write {}", overrides_file.display()))?;
+    let summary_file = cfg.work_dir.join("summary.json");
+    let _ = std::fs::remove_file(&summary_file);
+    let scenario = absolute(&cfg.scenario_file)?;
+    let steps = cfg.steps.unwrap_or(spec.steps);
+
+    let mut common: Vec<String> = Vec::new();
+    for f in &cfg.params_files {
+        common.push("--params-file".into());
+        common.push(absolute(f)?.display().to_string());
+    }
+    common.extend(["--params-file".into(), overrides_file.display().to_string()]);
+    common.extend(["--log-level".into(), cfg.log_level.clone()]);
+    common.extend([
+        "-p".into(),
+        format!("scenario_file:={}", scenario.display()),
+    ]);
+
+    let mut nodes = Vec::new();
+    for u in &spec.uavs {
+        for kind in NodeKind::PER_UAV {
+            let fqn = node_fqn(Some(u.id), kind);
+            if cfg.skip.contains(&fqn) {
+                continue;
+            }
+            let mut args = common.clone();
+            args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
+            args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
+            nodes.push((fqn, spawn(cfg, kind, &args, false)?));
+        }
+    }
+    let mut args = common;
+    args.extend([
+        "-p".into(),
+        format!("seed:={}", cfg.seed.unwrap_or(spec.seed)),
+    ]);
+    args.extend(["-p".into(), format!("steps:={steps}")]);
+    args.extend([
+        "-p".into(),
+        format!(
+            "sensing.mode:={}",
+            cfg.sensing.unwrap_or(spec.sensing).name()
+        ),
+    ]);
+    args.extend([
+        "-p".into(),
+        format!("summary_file:={}", quoted(&summary_file)),
+    ]);
+    let sim_fqn = node_fqn(None, NodeKind::SensingSim);
+    if cfg.skip.contains(&sim_fqn) {
+        bail!("{sim_fqn} cannot be skipped: the launch ends when it has flown every step");
+    }
+    let sim = spawn(cfg, NodeKind::SensingSim, &args, true)?;
+    Ok(Launch {
+        sim,
+        nodes,
+        summary_file,
+        steps,
+        realtime: fleet.stepping.mode == SteppingMode::Realtime,
+        lost: Vec::new(),
+        recorder: None,
+        signals,
+    })
+}
+
+/// The run parameters of a launch, as its bag's `hcas_run` record says them.
+fn run_info(cfg: &LaunchConfig, spec: &ScenarioFile, fleet: &FleetParams) -> RunInfo {
+    let mut policies: Vec<&str> = fleet.uavs.iter().map(|u| u.policy.name()).collect();
+    policies.dedup();
+    RunInfo {
+        scenario: spec.name.clone(),
+        seed: cfg.seed.unwrap_or(spec.seed),
+        policy: policies.join("/"),
+        sensing: cfg.sensing.unwrap_or(spec.sensing).name().to_string(),
+        radius_safe_m: fleet.sim.regions.radius_safe_m,
+        period_s: fleet.sim.vehicle.period_s,
+        steps: cfg.steps.unwrap_or(spec.steps),
+        uav_ids: spec.uav_ids(),
+    }
+}
+
+/// The scenario and the fleet's parameters of a launch.
+fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
+    let spec = ScenarioFile::load(&cfg.scenario_file)?;
+    let files = cfg
+        .params_files
+        .iter()
+        .map(|f| ParamFile::load(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
+    Ok((spec, fleet))
+}
+
+/// [`start`], recording every topic into a new bag in `bag_dir` (see the module docs).
+/// Must run inside a tokio runtime.
+pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
+    let (signals, spec, fleet) = prepare(cfg)?;
+    let info = run_info(cfg, &spec, &fleet);
+    let mut rc = RecorderConfig::fleet(
+        BagTarget::Dir {
+            dir: bag_dir.to_path_buf(),
+            scenario: info.scenario.clone(),
+            seed: info.seed,
+        },
+        info.clone(),
+        &info.uav_ids,
+    );
+    // The simulator waits `stepping.timeout_s` for the recorder: a topic without a
+    // publisher (a node skipped and not replaced) delays recording half of that.
+    rc.wait_timeout = Duration::from_secs_f64(fleet.stepping.timeout_s / 2.0);
+    rc.domain_id = cfg.domain_id;
+    rc.network = if cfg.network {
+        Network::All
+    } else {
+        Network::Loopback
+    };
+    let recorder = Recorder::start(rc)?;
+    // The nodes' own parameters say to wait; of the launcher's resolution (`fleet`)
+    // `start_resolved` reads only the stepping mode, which this does not change.
+    let mut cfg = cfg.clone();
+    cfg.overrides
+        .push(("stepping.wait_for_recorder".into(), ParamValue::Bool(true)));
+    let mut launch = start_resolved(&cfg, &spec, &fleet, signals)?;
+    launch.recorder = Some(recorder);
+    Ok(launch)
+}
+
+/// A string parameter value as `-p` takes it (YAML: quoted so that it stays a string).
+fn quoted(p: &Path) -> String {
+    format!("'{}'", p.display().to_string().replace('\'', "''"))
+}
+
+fn absolute(p: &Path) -> Result<PathBuf> {
+    std::path::absolute(p).with_context(|| format!("resolve {}", p.display()))
+}
+
+fn spawn(cfg: &LaunchConfig, kind: NodeKind, node_args: &[String], sim: bool) -> Result<Child> {
+    let mut cmd = match &cfg.program {
+        NodeProgram::Dispatcher { program, args } => {
+            let mut c = Command::new(program);
+            c.args(args).arg(kind.name());
+            c
+        }
+        NodeProgram::Binaries { dir } => Command::new(dir.join(kind.name())),
+    };
+    cmd.arg("--ros-args")
+        .args(node_args)
+        .args(&cfg.ros_args)
+        .stdin(Stdio::null())
+        .stdout(if sim { Stdio::piped() } else { Stdio::null() })
+        .stderr(Stdio::inherit())
+        .env(
+            "HCAS_DDS_NETWORK",
+            if cfg.network { "all" } else { "loopback" },
+        )
+        .kill_on_drop(true);
+    if sim {
+        cmd.env("HCAS_PROGRESS", "1");
+    }
+    if let Some(d) = cfg.domain_id {
+        cmd.env("ROS_DOMAIN_ID", d.to_string());
+    }
+    // Each node in a process group of its own: Ctrl-C in a terminal interrupts the
+    // launcher alone, which stops the nodes in order (see `Launch::stop`).
+    cmd.process_group(0);
+    // A launcher that dies without stopping its nodes (SIGKILL, a crash) must not leave
+    // the fleet flying on: each node gets SIGINT, its clean shutdown, when the thread
+    // that started it ends (Linux ties the parent-death signal to that thread).
+    // `start` spawns every node on the thread that calls it, which runs the launch
+    // (`hcas launch`: the main thread in `block_on`).
+    // SAFETY: the closure runs in the child between fork and exec and only calls
+    // async-signal-safe functions (prctl, getppid, kill).
+    let launcher = std::process::id() as libc::pid_t;
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGINT) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The launcher may have died before prctl took effect.
+            if libc::getppid() != launcher {
+                libc::kill(libc::getpid(), libc::SIGINT);
+            }
+            Ok(())
+        });
+    }
+    cmd.spawn()
+        .with_context(|| format!("start node {} ({:?})", kind.name(), cfg.program))
+}
+
+/// Sends SIGINT to a child (the nodes' clean shutdown).
+pub fn interrupt(child: &Child) {
+    if let Some(pid) = child.id() {
+        // SAFETY: kill(2) with a pid we own; no memory is involved.
+        unsafe {
+            libc::kill(pid as libc::pid_t, libc::SIGINT);
+        }
+    }
+}
+
+impl Launch {
+    /// Waits for the simulator to fly every step (`progress(k)` after each), then
+    /// stops the other nodes and reads the summary. A node that exits before the
+    /// simulator has finished ends a lockstep launch with an error naming it and is
+    /// logged in a realtime one (see the module docs); Ctrl-C stops every node.
+    pub async fn wait(self, progress: impl FnMut(u64)) -> Result<RunSummary> {
+        Ok(self.wait_recorded(progress).await?.0)
+    }
+
+    /// The bag this launch records into ([`start_recorded`]).
+    pub fn bag_path(&self) -> Option<&Path> {
+        self.recorder.as_ref().map(|r| r.path())
+    }
+
+    /// [`Launch::wait`], then finishes the bag of a recorded launch (also when the
+    /// run failed or was interrupted: the file is complete either way) and returns its
+    /// summary.
+    pub async fn wait_recorded(
+        mut self,
+        progress: impl FnMut(u64),
+    ) -> Result<(RunSummary, Option<BagSummary>)> {
+        let outcome = self.wait_inner(progress).await;
+        let bag = match self.recorder.take() {
+            Some(r) => {
+                let path = r.path().to_path_buf();
+                match r.finish().await {
+                    Ok(s) => Some(s),
+                    Err(e) if outcome.is_ok() => {
+                        return Err(e.context(format!("finish the bag {}", path.display())))
+                    }
+                    Err(e) => {
+                        tracing::error!("finish the bag {}: {e:#}", path.display());
+                        None
+                    }
+                }
+            }
+            None => None,
+        };
+        outcome?;
+        Ok((RunSummary::read(&self.summary_file)?, bag))
+    }
+
+    async fn wait_inner(&mut self, mut progress: impl FnMut(u64)) -> Result<()> {
+        let stdout = self
+            .sim
+            .stdout
+            .take()
+            .ok_or_else(|| anyhow!("no simulator stdout"))?;
+        let mut lines = BufReader::new(stdout).lines();
+        let outcome: Result<()> = loop {
+            tokio::select! {
+                line = lines.next_line() => match line {
+                    Ok(Some(l)) => {
+                        if let Some(k) = l.strip_prefix("step ").and_then(|k| k.trim().parse().ok()) {
+                            progress(k);
+                        }
+                    }
+                    // The simulator closed its stdout: it is exiting.
+                    Ok(None) | Err(_) => {
+                        let status = self.sim.wait().await.context("wait for sensing_sim")?;
+                        break if status.success() { Ok(()) } else { Err(anyhow!("/sensing_sim exited with {status}")) };
+                    }
+                },
+                _ = tokio::time::sleep(Duration::from_millis(200)) => {
+                    if let Some((fqn, status)) = self.exited_early() {
+                        if !self.realtime {
+                            break Err(anyhow!("{fqn} exited with {status} before the run ended"));
+                        }
+                        tracing::warn!("{fqn} exited with {status}; the realtime run goes on without it");
+                        self.lost.push((fqn, status));
+                    }
+                }
+                e = self.signals.next() => break Err(e),
+            }
+        };
+        self.stop().await;
+        outcome
+    }
+
+    /// A node that has exited, taken out of [`Launch::nodes`].
+    fn exited_early(&mut self) -> Option<(String, std::process::ExitStatus)> {
+        let (i, status) = self
+            .nodes
+            .iter_mut()
+            .enumerate()
+            .find_map(|(i, (_, c))| c.try_wait().ok().flatten().map(|s| (i, s)))?;
+        Some((self.nodes.remove(i).0, status))
+    }
+
+    /// SIGINT to every node still running, SIGKILL after 5 s; returns once every node
+    /// has exited. A recorded launch interrupts a simulator still running first and
+    /// the other nodes once it has exited: it waits for the recorder to hold every
+    /// topic up to the step it stopped at (at most [`STOP_DRAIN`]), and the nodes'
+    /// writers must live until then to repair a lost sample (a bag of an interrupted
+    /// launch once lacked `/uav4/cmd` of one step, later steps present).
+    pub async fn stop(&mut self) {
+        if self.recorder.is_some() && matches!(self.sim.try_wait(), Ok(None)) {
+            interrupt(&self.sim);
+            let bound = STOP_DRAIN + Duration::from_secs(5);
+            if tokio::time::timeout(bound, self.sim.wait()).await.is_err() {
+                tracing::warn!("sensing_sim still running {bound:?} after SIGINT: killing it");
+                let _ = self.sim.kill().await;
+            }
+        }
+        interrupt(&self.sim);
+        for (_, c) in &self.nodes {
+            interrupt(c);
+        }
+        let all = async {
+            let _ = self.sim.wait().await;
+            for (_, c) in self.nodes.iter_mut() {
+                let _ = c.wait().await;
+            }
+        };
+        if tokio::time::timeout(Duration::from_secs(5), all)
+            .await
+            .is_err()
+        {
+            tracing::warn!("nodes still running 5 s after SIGINT: killing them");
+            let _ = self.sim.kill().await;
+            for (_, c) in self.nodes.iter_mut() {
+                let _ = c.kill().await;
+            }
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! Each node's parameters: the same typed parsers the in-process runner uses
+//! (`hcas_stack::fleet_params` and the layer crates), plus what a node of a run
+//! needs to know, which `hcas launch` passes with `-p`:
+//!
+//! | key | nodes | meaning |
+//! |---|---|---|
+//! | `scenario_file` | all | the scenario (fleet, paths, obstacles) |
+//! | `uav_id` | the five per-UAV nodes | which UAV of the scenario the node serves |
+//! | `seed`, `steps`, `sensing.mode` | sensing_sim | the run (the scenario's values unless overridden) |
+//! | `summary_file` | sensing_sim | where to write the run's JSON summary (`""`: none) |
+//!
+//! Everything else comes from `params/paper.yaml` (or the file given instead).
+
+use std::path::Path;
+
+use hcas_arbiter::Policy;
+use hcas_conflict_detector::DetectorParams;
+use hcas_core::kinematics::VehicleParams;
+use hcas_core::params::{ParamError, ParamSet};
+use hcas_core::path::ClosedPath;
+use hcas_core::perception::PerceptionParams;
+use hcas_core::regions::RegionParams;
+use hcas_core::scenario::{Scenario, SensingMode};
+use hcas_dmpc_controller::DmpcParams;
+use hcas_path_planner::replan::PlannerParams;
+use hcas_path_planner::PlosParams;
+use hcas_reactive_guard::ReactiveParams;
+use hcas_sensing_sim::SensingParams;
+use hcas_stack::fleet_params::{policy_from_params, SimParams, SteppingParams};
+
+fn scenario(p: &ParamSet, vehicle: &VehicleParams) -> Result<Scenario, ParamError> {
+    let file = p.string_where("scenario_file", "a scenario file path", |s| !s.is_empty())?;
+    Scenario::load(Path::new(&file), vehicle)
+        .map_err(|e| p.invalid_relation("scenario_file", &format!("a valid scenario ({e})")))
+}
+
+/// What every per-UAV node knows: its UAV, the fleet, the vehicle and the stepping.
+#[derive(Debug, Clone)]
+pub struct UavCommon {
+    pub uav_id: u32,
+    /// Every UAV id of the scenario, in scenario order (the order the in-process
+    /// runner hands intents to the layers).
+    pub fleet: Vec<u32>,
+    pub vehicle: VehicleParams,
+    pub regions: RegionParams,
+    pub stepping: SteppingParams,
+    /// This UAV's original reference path.
+    pub path: ClosedPath,
+}
+
+impl UavCommon {
+    fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        let vehicle = VehicleParams::from_params(p)?;
+        let regions = RegionParams::from_params(p)?;
+        let stepping = SteppingParams::from_params(p)?;
+        let scenario = scenario(p, &vehicle)?;
+        let fleet = scenario.uav_ids();
+        let id = p.i64_where("uav_id", "an integer ≥ 0", |i| {
+            (0..=u32::MAX as i64).contains(&i)
+        })? as u32;
+        let index = fleet.iter().position(|&u| u == id).ok_or_else(|| {
+            p.invalid_relation(
+                "uav_id",
+                &format!("one of the scenario's UAV ids {fleet:?}"),
+            )
+        })?;
+        Ok(Self {
+            uav_id: id,
+            path: scenario.paths[index].clone(),
+            fleet,
+            vehicle,
+            regions,
+            stepping,
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct SimNodeParams {
+    pub sim: SimParams,
+    pub stepping: SteppingParams,
+    pub scenario: Scenario,
+    pub seed: u64,
+    pub steps: u64,
+    pub sensing: SensingMode,
+    pub summary_file: Option<String>,
+}
+
+impl SimNodeParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        let sim = SimParams {
+            vehicle: VehicleParams::from_params(p)?,
+            regions: RegionParams::from_params(p)?,
+            sensing: SensingParams::from_params(p)?,
+        };
+        let stepping = SteppingParams::from_params(p)?;
+        let scenario = scenario(p, &sim.vehicle)?;
+        let seed = p.i64_where("seed", "an integer ≥ 0", |s| s >= 0)? as u64;
+        let steps = p.i64_where("steps", "an integer ≥ 1", |s| s >= 1)? as u64;
+        let sensing = p
+            .choice("sensing.mode", &SensingMode::NAMES)?
+            .parse()
+            .expect("NAMES parse");
+        let summary = p.string_where("summary_file", "a file path or \"\"", |_| true)?;
+        Ok(Self {
+            sim,
+            stepping,
+            scenario,
+            seed,
+            steps,
+            sensing,
+            summary_file: (!summary.is_empty()).then_some(summary),
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct PlannerNodeParams {
+    pub common: UavCommon,
+    pub plos: PlosParams,
+    pub planner: PlannerParams,
+    pub policy: Policy,
+}
+
+impl PlannerNodeParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            common: UavCommon::from_params(p)?,
+            plos: PlosParams::from_params(p)?,
+            planner: PlannerParams::from_params(p)?,
+            policy: policy_from_params(p)?,
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct DetectorNodeParams {
+    pub common: UavCommon,
+    pub detector: DetectorParams,
+    pub perception: PerceptionParams,
+}
+
+impl DetectorNodeParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            common: UavCommon::from_params(p)?,
+            detector: DetectorParams::from_params(p)?,
+            perception: PerceptionParams::from_params(p)?,
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct DmpcNodeParams {
+    pub common: UavCommon,
+    pub dmpc: DmpcParams,
+    pub plos: PlosParams,
+    pub policy: Policy,
+    pub perception: PerceptionParams,
+}
+
+impl DmpcNodeParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            common: UavCommon::from_params(p)?,
+            dmpc: DmpcParams::from_params(p)?,
+            perception: PerceptionParams::from_params(p)?,
+            plos: PlosParams::from_params(p)?,
+            policy: policy_from_params(p)?,
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ReactiveNodeParams {
+    pub common: UavCommon,
+    pub reactive: ReactiveParams,
+    pub perception: PerceptionParams,
+}
+
+impl ReactiveNodeParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            common: UavCommon::from_params(p)?,
+            reactive: ReactiveParams::from_params(p)?,
+            perception: PerceptionParams::from_params(p)?,
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ArbiterNodeParams {
+    pub common: UavCommon,
+    pub policy: Policy,
+}
+
+impl ArbiterNodeParams {
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            common: UavCommon::from_params(p)?,
+            policy: policy_from_params(p)?,
+        })
+    }
+}

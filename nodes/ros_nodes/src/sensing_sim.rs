@@ -1,0 +1,420 @@
+//! The `sensing_sim` node: [`hcas_stack::sim::SimStage`] over DDS, for the whole
+//! fleet, from namespace `/`.
+//!
+//! It starts once every UAV's arbiter is matched on `/uav<i>/cmd` (and, with
+//! `stepping.wait_for_recorder`, a recorder on `/hcas/recording`): at most
+//! `stepping.timeout_s`, then an error naming the topics nobody publishes.
+//! Each step k it publishes `/clock` (k·T), `/world/truth`, and per UAV
+//! `/uav<i>/state` and `/uav<i>/detections`, then `/viz`; it advances to k+1 once
+//! it has every UAV's `/uav<i>/cmd` of k (lockstep; it resends step k every
+//! second while some are missing, and errors after `stepping.timeout_s`) or when
+//! the period T has passed (realtime: a UAV whose cmd is late keeps its last heading
+//! rate). After the last step it publishes the final state (step N, and its `/viz`),
+//! writes the run summary (`summary_file`) and exits — with
+//! `stepping.wait_for_recorder`, once the recorder has answered that it holds every
+//! topic up to step N (the end handshake of [`crate::recorder`]; its writers must live
+//! until then to repair lost samples). Stopped (SIGINT, SIGTERM) after step k was
+//! published, it announces that end instead, step k's, and waits for the answer at
+//! most [`STOP_DRAIN`]: `hcas launch`, stopped, interrupts the simulator first and
+//! the other nodes once it has exited, so the bag of an interrupted run holds every
+//! topic up to the step it stopped at.
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Result};
+use hcas_core::metrics::MetricsAccumulator;
+use hcas_core::Layer;
+use hcas_msgs::builtin_interfaces::msg::Time;
+use hcas_msgs::msg;
+use hcas_msgs::std_msgs::msg::Header;
+use hcas_ros::{ros_info, ros_warn, Publisher, RosNode, Subscription};
+use hcas_stack::convert;
+use hcas_stack::fleet_params::SteppingMode;
+use hcas_stack::sim::SimStage;
+use tokio::time::Instant as TokioInstant;
+
+use crate::params::SimNodeParams;
+use crate::recorder::time_ns;
+use crate::summary::RunSummary;
+use crate::topics::{
+    uav_topic, CMD, DEPTH, DETECTIONS, RECORDED, RECORDING, REFERENCE_PATH, STATE, VIZ, VIZ_DEPTH,
+    WORLD_TRUTH,
+};
+use crate::viz::{fleet_markers, reference_marker, UavView};
+
+/// How often a lockstep step is resent while commands are missing.
+const RESEND: Duration = Duration::from_secs(1);
+
+/// How long a simulator stopped mid-run waits for the recorder's answer to the
+/// end it announces (see the module docs).
+pub const STOP_DRAIN: Duration = Duration::from_secs(5);
+
+struct UavIo {
+    id: u32,
+    state: Publisher<msg::UavState>,
+    detections: Publisher<msg::ObstacleArray>,
+    cmd: Subscription<msg::HeadingRateCommand>,
+    reference: Subscription<msg::ReferencePath>,
+}
+
+pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
+    let p = node.params();
+    let v = p.sim.vehicle;
+    let period = v.period_s;
+    let clock_pub = node.clock_publisher()?;
+    let truth_pub = node.publisher::<msg::ObstacleArray>(WORLD_TRUTH, DEPTH)?;
+    let viz_pub =
+        node.publisher::<hcas_msgs::visualization_msgs::msg::MarkerArray>(VIZ, VIZ_DEPTH)?;
+    let mut io = Vec::new();
+    for u in &p.scenario.spec.uavs {
+        io.push(UavIo {
+            id: u.id,
+            state: node.publisher(&uav_topic(u.id, STATE), DEPTH)?,
+            detections: node.publisher(&uav_topic(u.id, DETECTIONS), DEPTH)?,
+            cmd: node.subscription(&uav_topic(u.id, CMD), DEPTH)?,
+            reference: node.subscription(&uav_topic(u.id, REFERENCE_PATH), DEPTH)?,
+        });
+    }
+    let log = node.logger();
+    let shutdown = node.shutdown_signal();
+    let lockstep = p.stepping.mode == SteppingMode::Lockstep;
+    let progress = std::env::var_os("HCAS_PROGRESS").is_some();
+    let mut sim = SimStage::new(&p.scenario, &p.sim, p.sensing, p.seed)?;
+    let mut metrics = MetricsAccumulator::new(
+        p.sim.regions.radius_safe_m,
+        period,
+        p.scenario.paths.clone(),
+    );
+    let mut layers = vec![Layer::None; io.len()];
+    let mut frames = vec![sim.frame(&layers)];
+    metrics.add(&frames[0]);
+    let mut applied: Vec<Option<msg::HeadingRateCommand>> = vec![None; io.len()];
+    let mut references: Vec<Option<msg::ReferencePath>> = vec![None; io.len()];
+
+    // Start once every arbiter is there: in lockstep a step no one answers would
+    // only be resent, in realtime the fleet would fly blind.
+    ros_info!(
+        log,
+        "waiting for the {} arbiters ({})",
+        io.len(),
+        io.iter()
+            .map(|u| u.cmd.topic())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    // Bounded like every lockstep input: a node that never shows up (a participant
+    // that was not discovered) is an error naming its topic, not a hang.
+    let give_up = TokioInstant::now() + Duration::from_secs_f64(p.stepping.timeout_s);
+    for u in &io {
+        tokio::select! {
+            _ = node.wait_for_publishers(&u.cmd, 1) => {}
+            _ = tokio::time::sleep_until(give_up) => {
+                let missing: Vec<&str> = io.iter().filter(|u| u.cmd.inner().get_publisher_count(node.node()) == 0).map(|u| u.cmd.topic()).collect();
+                bail!("{}: no publisher on {} within {} s of start (stepping.timeout_s)", node.fully_qualified_name(), missing.join(", "), p.stepping.timeout_s);
+            }
+            _ = shutdown.wait() => return finish(node, io).await,
+        }
+    }
+    // A recorder subscribes the handshake topic once it hears every topic: step 0 then
+    // reaches it too (`stepping.wait_for_recorder`, set by `hcas launch`).
+    let handshake = if p.stepping.wait_for_recorder {
+        let h = RecorderHandshake {
+            recording: node.publisher::<Header>(RECORDING, 1)?,
+            recorded: node.subscription::<Header>(RECORDED, 1)?,
+        };
+        ros_info!(
+            log,
+            "waiting for a recorder ({} subscriber)",
+            h.recording.topic()
+        );
+        tokio::select! {
+            _ = node.wait_for_subscribers(&h.recording, 1) => {}
+            _ = tokio::time::sleep(Duration::from_secs_f64(p.stepping.timeout_s)) => {
+                bail!("{}: no recorder subscribed {} within {} s (stepping.timeout_s; stepping.wait_for_recorder is set)", node.fully_qualified_name(), h.recording.topic(), p.stepping.timeout_s);
+            }
+            _ = shutdown.wait() => return finish(node, io).await,
+        }
+        Some(h)
+    } else {
+        None
+    };
+    ros_info!(
+        log,
+        "{} UAVs, {} steps, seed {}, {} sensing, {}",
+        io.len(),
+        p.steps,
+        p.seed,
+        p.sensing.name(),
+        if lockstep { "lockstep" } else { "realtime" }
+    );
+    let started = Instant::now();
+    let mut tick = TokioInstant::now();
+    // Steps 0..N-1 are flown; step N is the final state, for recorders and rviz.
+    for k in 0..=p.steps {
+        publish_step(&sim, k, &clock_pub, &truth_pub, &io, period, v.speed_m_s).await?;
+        publish_viz(
+            &viz_pub,
+            &io,
+            &sim,
+            &applied,
+            &mut references,
+            k,
+            period,
+            v.speed_m_s,
+            &p.sim.regions,
+        )
+        .await?;
+        if k == p.steps {
+            break;
+        }
+        // Collect the commands of step k.
+        let mut cmds: Vec<Option<msg::HeadingRateCommand>> = vec![None; io.len()];
+        let step_started = TokioInstant::now();
+        let mut resend = step_started + RESEND;
+        tick += Duration::from_secs_f64(period);
+        loop {
+            if lockstep && cmds.iter().all(Option::is_some) {
+                break;
+            }
+            let wake = if lockstep { resend } else { tick };
+            tokio::select! {
+                _ = shutdown.wait() => {
+                    if let Some(h) = &handshake {
+                        let end = convert::step_time(k, period);
+                        if let Err(e) = h.wait_recorded_within(end, STOP_DRAIN, "stopped", &log).await {
+                            ros_warn!(log, "stopped: the end handshake failed ({e}): the bag may miss the last samples");
+                        }
+                    }
+                    return finish(node, io).await;
+                }
+                _ = tokio::time::sleep_until(wake) => {
+                    if !lockstep {
+                        break;
+                    }
+                    if step_started.elapsed().as_secs_f64() > p.stepping.timeout_s {
+                        let missing: Vec<&str> = io.iter().zip(&cmds).filter(|(_, c)| c.is_none()).map(|(u, _)| u.cmd.topic()).collect();
+                        bail!("{}: no message on {} for step {k} within {} s (lockstep; stepping.timeout_s)", node.fully_qualified_name(), missing.join(", "), p.stepping.timeout_s);
+                    }
+                    publish_step(&sim, k, &clock_pub, &truth_pub, &io, period, v.speed_m_s).await?;
+                    resend += RESEND;
+                }
+                (i, m) = recv_any(&io) => {
+                    let m = m?;
+                    // Realtime takes the newest command of a step not later than k.
+                    if m.step == k || (!lockstep && m.step <= k) {
+                        cmds[i] = Some(m);
+                    }
+                }
+            }
+        }
+        let mut rates = Vec::with_capacity(io.len());
+        for (i, c) in cmds.into_iter().enumerate() {
+            match c {
+                Some(c) => {
+                    rates.push(c.heading_rate);
+                    layers[i] = Layer::from_code(c.layer).unwrap_or(Layer::None);
+                    applied[i] = Some(c);
+                }
+                // Realtime only: a late UAV keeps its last heading rate.
+                None => rates.push(sim.world().uavs()[i].last_heading_rate_rad_s),
+            }
+        }
+        sim.advance(&rates);
+        let f = sim.frame(&layers);
+        metrics.add(&f);
+        frames.push(f);
+        if progress {
+            let mut out = std::io::stdout().lock();
+            if writeln!(out, "step {}", k + 1)
+                .and_then(|()| out.flush())
+                .is_err()
+            {
+                // The launcher reads this pipe; it is gone, and so is its SIGINT.
+                ros_warn!(log, "stdout closed (the launcher is gone): stopping");
+                return finish(node, io).await;
+            }
+        }
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    let m = metrics.finish();
+    ros_info!(
+        log,
+        "done: {} steps in {wall_s:.1} s, {} failures",
+        p.steps,
+        m.failures
+    );
+    if let Some(path) = &p.summary_file {
+        RunSummary {
+            scenario: p.scenario.spec.name.clone(),
+            seed: p.seed,
+            steps: p.steps,
+            sensing: p.sensing.name().to_string(),
+            stepping: if lockstep { "lockstep" } else { "realtime" }.to_string(),
+            wall_s,
+            metrics: m,
+            frames,
+        }
+        .write(std::path::Path::new(path))?;
+    }
+    match &handshake {
+        Some(h) => {
+            let end = convert::step_time(p.steps, period);
+            let bound = Duration::from_secs_f64(p.stepping.timeout_s);
+            tokio::select! {
+                r = h.wait_recorded_within(end, bound, "stepping.timeout_s", &log) => r?,
+                _ = shutdown.wait() => {}
+            }
+        }
+        // Let reliable writers deliver the last samples before the participant goes.
+        None => tokio::time::sleep(Duration::from_millis(200)).await,
+    }
+    finish(node, io).await
+}
+
+/// The simulator's side of the recorder handshake ([`RECORDING`], [`RECORDED`]).
+struct RecorderHandshake {
+    recording: Publisher<Header>,
+    recorded: Subscription<Header>,
+}
+
+impl RecorderHandshake {
+    /// [`Self::wait_recorded`] for at most `bound` (`why`: what sets it, for the
+    /// warning logged when no answer came).
+    async fn wait_recorded_within(
+        &self,
+        end: Time,
+        bound: Duration,
+        why: &str,
+        log: &hcas_ros::Logger,
+    ) -> Result<()> {
+        match tokio::time::timeout(bound, self.wait_recorded(end)).await {
+            Ok(answered) => answered,
+            Err(_) => {
+                ros_warn!(
+                    log,
+                    "no answer on {} within {:?} ({why}): the bag may miss the last samples",
+                    self.recorded.topic(),
+                    bound
+                );
+                Ok(())
+            }
+        }
+    }
+
+    /// Announces the run's end (the final state's sim time) every [`RESEND`] until the
+    /// recorder answers that it holds every topic up to it.
+    async fn wait_recorded(&self, end: Time) -> Result<()> {
+        let announce = Header {
+            stamp: end.clone(),
+            frame_id: String::new(),
+        };
+        let end_ns = time_ns(&end);
+        loop {
+            self.recording.publish_async(announce.clone()).await?;
+            let resend = tokio::time::sleep(RESEND);
+            tokio::pin!(resend);
+            loop {
+                tokio::select! {
+                    m = self.recorded.recv() => if time_ns(&m?.stamp) >= end_ns {
+                        return Ok(());
+                    },
+                    _ = &mut resend => break,
+                }
+            }
+        }
+    }
+}
+
+async fn finish(node: RosNode<SimNodeParams>, io: Vec<UavIo>) -> Result<()> {
+    hcas_ros::logging::shutting_down();
+    drop(io);
+    node.shutdown().await;
+    Ok(())
+}
+
+/// The next command from any UAV: (UAV index, message). Cancel-safe (each
+/// subscription's `recv` is).
+async fn recv_any(io: &[UavIo]) -> (usize, Result<msg::HeadingRateCommand, hcas_ros::RosError>) {
+    let (m, i, _) = futures::future::select_all(io.iter().map(|u| Box::pin(u.cmd.recv()))).await;
+    (i, m)
+}
+
+async fn publish_step(
+    sim: &SimStage,
+    k: u64,
+    clock: &hcas_ros::ClockPublisher,
+    truth: &Publisher<msg::ObstacleArray>,
+    io: &[UavIo],
+    period: f64,
+    speed: f64,
+) -> Result<()> {
+    clock.publish_async(convert::step_time(k, period)).await?;
+    truth
+        .publish_async(convert::obstacle_array_msg(0, k, period, &sim.truth()))
+        .await?;
+    for (u, obs) in io.iter().zip(sim.observe()) {
+        debug_assert_eq!(u.id, obs.id);
+        u.detections
+            .publish_async(convert::obstacle_array_msg(
+                u.id,
+                k,
+                period,
+                &obs.detections,
+            ))
+            .await?;
+        u.state
+            .publish_async(convert::uav_state_msg(
+                u.id,
+                k,
+                period,
+                &obs.state,
+                speed,
+                obs.last_heading_rate_rad_s,
+            ))
+            .await?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+async fn publish_viz(
+    viz: &Publisher<hcas_msgs::visualization_msgs::msg::MarkerArray>,
+    io: &[UavIo],
+    sim: &SimStage,
+    applied: &[Option<msg::HeadingRateCommand>],
+    references: &mut [Option<msg::ReferencePath>],
+    k: u64,
+    period: f64,
+    speed: f64,
+    regions: &hcas_core::regions::RegionParams,
+) -> Result<()> {
+    let header = convert::header(k, period);
+    let views: Vec<UavView> = sim
+        .world()
+        .uavs()
+        .iter()
+        .zip(applied)
+        .map(|(u, a)| UavView {
+            id: u.id,
+            state: u.state,
+            applied: a.as_ref(),
+        })
+        .collect();
+    let mut array = fleet_markers(&header, speed, regions, &views, &sim.truth());
+    // Reference paths: the newest of each UAV, sent again only when it changed.
+    for (u, known) in io.iter().zip(references.iter_mut()) {
+        let mut newest = None;
+        while let Some(m) = u.reference.try_recv()? {
+            newest = Some(m);
+        }
+        if let Some(m) = newest {
+            if known.as_ref().is_none_or(|r| r.revision != m.revision) {
+                array.markers.push(reference_marker(&header, &m));
+                *known = Some(m);
+            }
+        }
+    }
+    viz.publish_async(array).await?;
+    Ok(())
+}

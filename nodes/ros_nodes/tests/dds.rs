@@ -1,0 +1,318 @@
+//! The six nodes over real DDS, launched as separate processes. Every test here opens
+//! DDS participants, so each is ignored by default and runs inside a private
+//! loopback-only network namespace:
+//!
+//! ```sh
+//! bash tests/netns.sh cargo test -p hcas_ros_nodes -- --include-ignored
+//! ```
+//!
+//! Each test uses its own DDS domain, so they may run in parallel.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use hcas_core::params::{ParamError, ParamFile, ParamSet, ParamValue};
+use hcas_core::scenario::Scenario;
+use hcas_core::Layer;
+use hcas_experiment::{run, RunConfig};
+use hcas_msgs::msg::{ConflictStatus, HeadingRateCommand};
+use hcas_ros::{Network, RosNode};
+use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
+use hcas_ros_nodes::summary::RunSummary;
+use hcas_stack::FleetParams;
+
+const REPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(REPO).join(p)
+}
+
+fn binaries() -> NodeProgram {
+    NodeProgram::Binaries {
+        dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
+            .parent()
+            .unwrap()
+            .to_path_buf(),
+    }
+}
+
+fn config(scenario: &str, domain: u16, steps: u64, name: &str) -> LaunchConfig {
+    LaunchConfig {
+        steps: Some(steps),
+        domain_id: Some(domain),
+        ..LaunchConfig::new(
+            binaries(),
+            repo(scenario),
+            vec![repo("params/paper.yaml")],
+            std::env::temp_dir().join(format!("hcas-test-{name}-{}", std::process::id())),
+        )
+    }
+}
+
+fn in_process(
+    scenario: &str,
+    steps: u64,
+    overrides: &[(String, ParamValue)],
+) -> hcas_experiment::RunOutput {
+    let files = [ParamFile::load(&repo("params/paper.yaml")).unwrap()];
+    let spec = hcas_core::scenario::ScenarioFile::load(&repo(scenario)).unwrap();
+    let params = FleetParams::resolve(&files, overrides, &spec.uav_ids()).unwrap();
+    let scenario = Scenario::build(spec, scenario, &params.sim.vehicle).unwrap();
+    let cfg = RunConfig {
+        policy: None,
+        sensing: scenario.spec.sensing,
+        steps,
+        seed: scenario.spec.seed,
+        keep_frames: true,
+    };
+    run(&scenario, &params, &cfg, |_| {}).unwrap()
+}
+
+async fn launch_and_wait(cfg: &LaunchConfig, limit_s: u64) -> RunSummary {
+    let l = launch::start(cfg).unwrap_or_else(|e| panic!("launch: {e:#}"));
+    tokio::time::timeout(Duration::from_secs(limit_s), l.wait(|_| {}))
+        .await
+        .unwrap_or_else(|_| panic!("the launch did not finish within {limit_s} s"))
+        .unwrap_or_else(|e| panic!("launch: {e:#}"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn lockstep_dds_run_equals_the_in_process_run() {
+    const STEPS: u64 = 600;
+    let dds = launch_and_wait(
+        &config("params/scenarios/paper.yaml", 41, STEPS, "equal"),
+        600,
+    )
+    .await;
+    let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    assert_eq!(dds.frames.len(), local.frames.len());
+    let mut worst = 0.0f64;
+    for (a, b) in dds.frames.iter().zip(&local.frames) {
+        assert_eq!(a.step, b.step);
+        for (u, v) in a.uavs.iter().zip(&b.uavs) {
+            assert_eq!(
+                (u.id, u.layer),
+                (v.id, v.layer),
+                "step {}: layer of UAV {}",
+                a.step,
+                u.id
+            );
+            for (x, y) in [
+                (u.state.x, v.state.x),
+                (u.state.y, v.state.y),
+                (u.state.heading, v.state.heading),
+                (u.heading_rate_rad_s, v.heading_rate_rad_s),
+            ] {
+                worst = worst.max((x - y).abs());
+                assert!(
+                    (x - y).abs() <= 1e-9,
+                    "step {} UAV {}: DDS {x} vs in-process {y}",
+                    a.step,
+                    u.id
+                );
+            }
+        }
+    }
+    eprintln!("largest difference over {STEPS} steps: {worst:e}");
+    let (m, n) = (&dds.metrics, &local.metrics);
+    assert_eq!(
+        (
+            m.failures,
+            m.uav_uav_failures,
+            m.static_failures,
+            m.dynamic_failures,
+            &m.failure_events
+        ),
+        (
+            n.failures,
+            n.uav_uav_failures,
+            n.static_failures,
+            n.dynamic_failures,
+            &n.failure_events
+        )
+    );
+    assert!((m.min_separation_m - n.min_separation_m).abs() <= 1e-9);
+    assert!((m.distance_per_uav_m - n.distance_per_uav_m).abs() <= 1e-6);
+    assert_eq!(m.layer_share, n.layer_share);
+    // The run is not trivial: some layer other than tracking flew.
+    assert!(
+        m.layer_share[1..4].iter().sum::<f64>() > 0.0,
+        "{:?}",
+        m.layer_share
+    );
+}
+
+fn no_params(_: &ParamSet) -> Result<(), ParamError> {
+    Ok(())
+}
+
+/// The heading rate the replacement inner layer commands (no layer of ours gives it).
+const SWAPPED_RATE: f64 = 0.4321;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn a_remapped_inner_layer_is_the_one_applied() {
+    const DOMAIN: u16 = 42;
+    let mut cfg = config("params/scenarios/paper.yaml", DOMAIN, 600, "remap");
+    cfg.ros_args = vec!["-r".into(), "arbiter:cmd/reactive:=cmd/reactive_alt".into()];
+    // The replacement: answers every UAV's conflicts of step k with SWAPPED_RATE
+    // (valid only in inner conflicts, as an inner layer does).
+    let mut node = RosNode::builder("reactive_alt")
+        .domain_id(DOMAIN)
+        .network(Network::Loopback)
+        .install_signals(false)
+        .args(Vec::<String>::new())
+        .build(no_params)
+        .unwrap();
+    let ids = [1u32, 2, 3, 4, 5];
+    let mut subs = Vec::new();
+    let mut pubs = Vec::new();
+    for id in ids {
+        subs.push(
+            node.subscription::<ConflictStatus>(&format!("/uav{id}/conflicts"), 10)
+                .unwrap(),
+        );
+        pubs.push(
+            node.publisher::<HeadingRateCommand>(&format!("/uav{id}/cmd/reactive_alt"), 10)
+                .unwrap(),
+        );
+    }
+    let replacement = tokio::spawn(async move {
+        loop {
+            let (m, i, _) =
+                futures::future::select_all(subs.iter().map(|s| Box::pin(s.recv()))).await;
+            let Ok(status) = m else { break };
+            let cmd = HeadingRateCommand {
+                header: status.header.clone(),
+                uav_id: status.uav_id,
+                step: status.step,
+                layer: HeadingRateCommand::REACTIVE,
+                heading_rate: SWAPPED_RATE,
+                valid: status.inner,
+                ..Default::default()
+            };
+            if pubs[i].publish_async(cmd).await.is_err() {
+                break;
+            }
+        }
+    });
+    let summary = launch_and_wait(&cfg, 600).await;
+    replacement.abort();
+    let reactive: Vec<f64> = summary
+        .frames
+        .iter()
+        .flat_map(|f| f.uavs.iter())
+        .filter(|u| u.layer == Layer::Reactive)
+        .map(|u| u.heading_rate_rad_s)
+        .collect();
+    assert!(
+        !reactive.is_empty(),
+        "no inner conflict was resolved in 600 steps"
+    );
+    assert!(
+        reactive.iter().all(|&u| u == SWAPPED_RATE),
+        "applied inner commands that are not the replacement's: {:?}",
+        reactive
+            .iter()
+            .filter(|&&u| u != SWAPPED_RATE)
+            .collect::<Vec<_>>()
+    );
+    node.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn realtime_arbiter_falls_back_when_the_dmpc_dies() {
+    const DOMAIN: u16 = 43;
+    const STEPS: u64 = 300;
+    let mut cfg = config(
+        "tests/scenarios/head_on_pair.yaml",
+        DOMAIN,
+        STEPS,
+        "realtime",
+    );
+    cfg.overrides = vec![(
+        "stepping.mode".into(),
+        ParamValue::String("realtime".into()),
+    )];
+    let mut watcher = RosNode::builder("cmd_watch")
+        .domain_id(DOMAIN)
+        .network(Network::Loopback)
+        .install_signals(false)
+        .args(Vec::<String>::new())
+        .build(no_params)
+        .unwrap();
+    let cmds = watcher
+        .subscription::<HeadingRateCommand>("/uav1/cmd", 50)
+        .unwrap();
+    let mut l = launch::start(&cfg).unwrap();
+    let dmpc = l
+        .nodes
+        .iter_mut()
+        .find(|(n, _)| n == "/uav1/dmpc_controller")
+        .map(|(_, c)| c.id().unwrap())
+        .unwrap();
+    let mut arrivals: Vec<(Instant, HeadingRateCommand)> = Vec::new();
+    let mut killed_at = None;
+    let run = tokio::spawn(async move { l.wait(|_| {}).await });
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(STEPS / 10 + 20) {
+        match tokio::time::timeout(Duration::from_millis(500), cmds.recv()).await {
+            Ok(Ok(m)) => {
+                if killed_at.is_none() && m.step >= 100 {
+                    // SAFETY: kill(2) on our child's pid.
+                    unsafe { libc::kill(dmpc as libc::pid_t, libc::SIGKILL) };
+                    killed_at = Some((Instant::now(), m.step));
+                }
+                let last = m.step + 1 >= STEPS;
+                arrivals.push((Instant::now(), m));
+                if last {
+                    break;
+                }
+            }
+            Ok(Err(e)) => panic!("{e}"),
+            Err(_) if run.is_finished() => break,
+            Err(_) => {}
+        }
+    }
+    let summary = tokio::time::timeout(Duration::from_secs(120), run)
+        .await
+        .expect("the launch did not end within 120 s of the watch")
+        .unwrap()
+        .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let (t_kill, k_kill) = killed_at.expect("the run reached step 100");
+    let after: Vec<&(Instant, HeadingRateCommand)> = arrivals
+        .iter()
+        .filter(|(t, _)| *t > t_kill + Duration::from_secs(1))
+        .collect();
+    assert!(
+        after.len() > 100,
+        "cmd kept coming after the kill: {} messages",
+        after.len()
+    );
+    // Every period a cmd (gaps well under a second), and never from the dead DMPC.
+    for w in after.windows(2) {
+        assert!(
+            w[1].0 - w[0].0 < Duration::from_millis(500),
+            "cmd gap {:?} at step {}",
+            w[1].0 - w[0].0,
+            w[1].1.step
+        );
+    }
+    assert!(after
+        .iter()
+        .all(|(_, m)| m.layer != HeadingRateCommand::DMPC));
+    eprintln!(
+        "killed at step {k_kill}; min UAV separation {:.1} m",
+        summary.metrics.min_uav_separation_m
+    );
+    assert!(
+        summary.metrics.min_uav_separation_m > 30.0,
+        "{:?}",
+        summary.metrics
+    );
+    assert_eq!(summary.metrics.failures, 0);
+    drop(cmds);
+    watcher.shutdown().await;
+}
