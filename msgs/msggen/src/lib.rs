@@ -1,11 +1,16 @@
 //! `hcas_msggen`: reads ROS 2 `.msg` files and generates the Rust message types of
 //! `hcas_msgs` (it is that crate's build dependency).
 //!
-//! Written by hand on purpose: no crate parses `.msg` files offline without a ROS
-//! installation (the ROS tooling, `rosidl`, is Python and CMake), and the subset of the
-//! format needed here is small. The parser follows `rosidl_adapter` 4.9 (ROS 2 Kilted):
-//! see [`parse`] for the syntax, and the interop tests (`tests/interop/`) for the check
-//! that the real `rosidl` pipeline reads the same files the same way.
+//! Written by hand, on purpose. The ROS tooling (`rosidl`) is Python and CMake. On
+//! crates.io, `roslibrust_codegen` (0.26) does parse `.msg` files offline, and it reads
+//! hcas's files the same way. But its schema text is ROS 1 `gendeps` style, not the
+//! `ros2msg` text rosbag2 writes. It rejects or miscompiles 8 of the fixture's 31 lines.
+//! It also more than doubles the crate's dependencies and build time. The measurements
+//! and the decision are in `docs/msg-codegen.md`.
+//!
+//! The parser follows `rosidl_adapter` 4.9 (ROS 2 Kilted): see [`parse`] for the syntax,
+//! and the interop tests (`tests/interop/`) for the check that the real `rosidl`
+//! pipeline reads the same files the same way.
 //!
 //! The generated code ([`codegen`]) maps
 //! `bool`→`bool`, `byte`/`char`/`uint8`→`u8`, `intN`/`uintN`/`floatN`→`iN`/`uN`/`fN`,
