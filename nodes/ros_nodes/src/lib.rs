@@ -1,6 +1,7 @@
 //! `hcas_ros_nodes`: the six hcas ROS 2 nodes over DDS, each a thin adapter around its
 //! layer's step in [`hcas_stack::stack`] / [`hcas_stack::sim`] (the very code the
-//! in-process runner calls), hosted by [`hcas_ros::RosNode`] on ros2-client.
+//! in-process runner calls), on [`hcas_ros::RosNode`] (ros2-client). The five per-UAV
+//! nodes are a declaration and a step function each, run by one [`host`].
 //!
 //! | node | namespace | subscribes | publishes |
 //! |---|---|---|---|
@@ -16,7 +17,7 @@
 //! against the path in force), and the arbiter reads `state` (the intent it
 //! broadcasts starts from the state at k).
 //!
-//! **Stepping** (parameter `stepping.mode`, see [`lockstep`]): in `lockstep` each
+//! **Stepping** (parameter `stepping.mode`, see [`host`]): in `lockstep` each
 //! node runs step k once its inputs stamped k (intents k−1) are in, so a DDS run
 //! computes exactly what the in-process runner does; an input missing
 //! `stepping.timeout_s` after the first input of its step arrived is an error naming
@@ -38,9 +39,11 @@
 pub mod arbiter;
 pub mod conflict_detector;
 pub mod dmpc_controller;
+pub mod host;
 pub mod inputs;
 pub mod launch;
-pub mod lockstep;
+pub mod messages;
+pub mod node_replay;
 pub mod params;
 pub mod path_planner;
 pub mod reactive_guard;
@@ -53,9 +56,9 @@ pub mod viz;
 
 use std::process::ExitCode;
 
-use hcas_ros::{RosNode, Shutdown};
+use hcas_ros::RosNode;
 
-use crate::lockstep::StepClock;
+use crate::host::NodeSpec;
 
 /// The six nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,6 +105,19 @@ impl NodeKind {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
+
+    /// The declaration of a per-UAV node (`None` for the simulator, which drives
+    /// the steps instead of following them).
+    pub fn spec(self) -> Option<&'static NodeSpec> {
+        match self {
+            NodeKind::SensingSim => None,
+            NodeKind::PathPlanner => Some(&path_planner::SPEC),
+            NodeKind::ConflictDetector => Some(&conflict_detector::SPEC),
+            NodeKind::DmpcController => Some(&dmpc_controller::SPEC),
+            NodeKind::ReactiveGuard => Some(&reactive_guard::SPEC),
+            NodeKind::Arbiter => Some(&arbiter::SPEC),
+        }
+    }
 }
 
 /// Runs one node with the command line `argv` (without the program name).
@@ -112,18 +128,33 @@ pub async fn run_node(kind: NodeKind, argv: Vec<String>) -> anyhow::Result<()> {
             sensing_sim::run(b.build(params::SimNodeParams::from_params)?).await
         }
         NodeKind::PathPlanner => {
-            path_planner::run(b.build(params::PlannerNodeParams::from_params)?).await
+            host::run::<path_planner::PathPlannerNode>(
+                b.build(params::PlannerNodeParams::from_params)?,
+            )
+            .await
         }
         NodeKind::ConflictDetector => {
-            conflict_detector::run(b.build(params::DetectorNodeParams::from_params)?).await
+            host::run::<conflict_detector::ConflictDetectorNode>(
+                b.build(params::DetectorNodeParams::from_params)?,
+            )
+            .await
         }
         NodeKind::DmpcController => {
-            dmpc_controller::run(b.build(params::DmpcNodeParams::from_params)?).await
+            host::run::<dmpc_controller::DmpcControllerNode>(
+                b.build(params::DmpcNodeParams::from_params)?,
+            )
+            .await
         }
         NodeKind::ReactiveGuard => {
-            reactive_guard::run(b.build(params::ReactiveNodeParams::from_params)?).await
+            host::run::<reactive_guard::ReactiveGuardNode>(
+                b.build(params::ReactiveNodeParams::from_params)?,
+            )
+            .await
         }
-        NodeKind::Arbiter => arbiter::run(b.build(params::ArbiterNodeParams::from_params)?).await,
+        NodeKind::Arbiter => {
+            host::run::<arbiter::ArbiterNode>(b.build(params::ArbiterNodeParams::from_params)?)
+                .await
+        }
     }
 }
 
@@ -148,81 +179,4 @@ pub fn node_main(kind: NodeKind, argv: Vec<String>) -> ExitCode {
             ExitCode::from(2)
         }
     }
-}
-
-/// Step bookkeeping of a node's loop: the next step to run, the last one done, and
-/// whether some input of the next step has arrived (then its timeout runs).
-#[derive(Debug)]
-pub struct NodeLoop {
-    pub next: Option<u64>,
-    last_done: Option<u64>,
-    partial: bool,
-    lockstep: bool,
-    pub fqn: String,
-    pub shutdown: Shutdown,
-}
-
-impl NodeLoop {
-    pub fn new<P: Send + Sync + 'static>(node: &RosNode<P>, lockstep: bool) -> Self {
-        Self {
-            // Lockstep runs start at step 0; realtime nodes join wherever the sim is.
-            next: lockstep.then_some(0),
-            last_done: None,
-            partial: false,
-            lockstep,
-            fqn: node.fully_qualified_name().to_string(),
-            shutdown: node.shutdown_signal(),
-        }
-    }
-
-    /// Whether an input of `step` is still useful (not of a step already done).
-    pub fn accepts(&self, step: u64) -> bool {
-        self.next.is_none_or(|n| step >= n) || !self.lockstep
-    }
-
-    /// An input of `step` arrived: in lockstep the first one of the next step
-    /// starts that step's timeout.
-    pub fn started(&mut self, step: u64, clock: &mut StepClock) {
-        if self.next.is_none() {
-            self.next = Some(step);
-        }
-        if self.lockstep && Some(step) == self.next && !self.partial {
-            self.partial = true;
-            clock.restart();
-        }
-    }
-
-    /// Realtime: jump to the newest trigger step (older ones are stale).
-    pub fn catch_up(&mut self, newest: Option<u64>) {
-        if let (false, Some(n)) = (self.lockstep, newest) {
-            if self.next.is_none_or(|x| n > x) {
-                self.next = Some(n);
-            }
-        }
-    }
-
-    /// Whether `step` is the step just done (an input repeated by a resend).
-    pub fn is_repeat(&self, step: u64) -> bool {
-        self.lockstep && self.last_done == Some(step)
-    }
-
-    pub fn done(&mut self, step: u64) {
-        self.last_done = Some(step);
-        self.next = Some(step + 1);
-        self.partial = false;
-    }
-
-    /// Whether the next step's timeout is running.
-    pub fn waiting(&self) -> bool {
-        self.partial
-    }
-}
-
-/// The lockstep timeout error: node, topics and step.
-pub fn missing_error(lp: &NodeLoop, topics: &[&str], step: u64, timeout_s: f64) -> anyhow::Error {
-    anyhow::anyhow!(
-        "{}: no message on {} for step {step} within {timeout_s} s (lockstep; stepping.timeout_s)",
-        lp.fqn,
-        topics.join(", ")
-    )
 }

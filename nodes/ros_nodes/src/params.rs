@@ -26,7 +26,7 @@ use hcas_path_planner::replan::PlannerParams;
 use hcas_path_planner::PlosParams;
 use hcas_reactive_guard::ReactiveParams;
 use hcas_sensing_sim::SensingParams;
-use hcas_stack::fleet_params::{policy_from_params, SimParams, SteppingParams};
+use hcas_stack::fleet_params::{policy_from_params, SimParams, SteppingParams, UavParams};
 
 fn scenario(p: &ParamSet, vehicle: &VehicleParams) -> Result<Scenario, ParamError> {
     let file = p.string_where("scenario_file", "a scenario file path", |s| !s.is_empty())?;
@@ -44,12 +44,15 @@ pub struct UavCommon {
     pub vehicle: VehicleParams,
     pub regions: RegionParams,
     pub stepping: SteppingParams,
-    /// This UAV's original reference path.
-    pub path: ClosedPath,
 }
 
 impl UavCommon {
     fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Self::with_path(p).map(|(c, _)| c)
+    }
+
+    /// The common parameters and this UAV's original reference path.
+    fn with_path(p: &ParamSet) -> Result<(Self, ClosedPath), ParamError> {
         let vehicle = VehicleParams::from_params(p)?;
         let regions = RegionParams::from_params(p)?;
         let stepping = SteppingParams::from_params(p)?;
@@ -64,14 +67,34 @@ impl UavCommon {
                 &format!("one of the scenario's UAV ids {fleet:?}"),
             )
         })?;
-        Ok(Self {
-            uav_id: id,
-            path: scenario.paths[index].clone(),
+        let path = scenario.paths[index].clone();
+        Ok((
+            Self {
+                uav_id: id,
+                fleet,
+                vehicle,
+                regions,
+                stepping,
+            },
+            path,
+        ))
+    }
+
+    /// UAV `uav_id`'s common parameters in a run of `fleet` with `params` (a
+    /// replay's: the run's fleet and parameter files, lockstep).
+    pub fn of_run(
+        uav_id: u32,
+        fleet: Vec<u32>,
+        params: &UavParams,
+        stepping: SteppingParams,
+    ) -> Self {
+        Self {
+            uav_id,
             fleet,
-            vehicle,
-            regions,
+            vehicle: params.vehicle,
+            regions: params.regions,
             stepping,
-        })
+        }
     }
 }
 
@@ -117,6 +140,8 @@ impl SimNodeParams {
 #[derive(Debug, Clone)]
 pub struct PlannerNodeParams {
     pub common: UavCommon,
+    /// This UAV's original reference path.
+    pub path: ClosedPath,
     pub plos: PlosParams,
     pub planner: PlannerParams,
     pub policy: Policy,
@@ -124,12 +149,24 @@ pub struct PlannerNodeParams {
 
 impl PlannerNodeParams {
     pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        let (common, path) = UavCommon::with_path(p)?;
         Ok(Self {
-            common: UavCommon::from_params(p)?,
+            common,
+            path,
             plos: PlosParams::from_params(p)?,
             planner: PlannerParams::from_params(p)?,
             policy: policy_from_params(p)?,
         })
+    }
+
+    pub fn of_run(common: UavCommon, path: ClosedPath, u: &UavParams) -> Self {
+        Self {
+            common,
+            path,
+            plos: u.plos,
+            planner: u.planner,
+            policy: u.policy,
+        }
     }
 }
 
@@ -147,6 +184,14 @@ impl DetectorNodeParams {
             detector: DetectorParams::from_params(p)?,
             perception: PerceptionParams::from_params(p)?,
         })
+    }
+
+    pub fn of_run(common: UavCommon, u: &UavParams) -> Self {
+        Self {
+            common,
+            detector: u.detector,
+            perception: u.perception,
+        }
     }
 }
 
@@ -169,6 +214,16 @@ impl DmpcNodeParams {
             policy: policy_from_params(p)?,
         })
     }
+
+    pub fn of_run(common: UavCommon, u: &UavParams) -> Self {
+        Self {
+            common,
+            dmpc: u.dmpc,
+            plos: u.plos,
+            policy: u.policy,
+            perception: u.perception,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -186,6 +241,14 @@ impl ReactiveNodeParams {
             perception: PerceptionParams::from_params(p)?,
         })
     }
+
+    pub fn of_run(common: UavCommon, u: &UavParams) -> Self {
+        Self {
+            common,
+            reactive: u.reactive,
+            perception: u.perception,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -201,4 +264,28 @@ impl ArbiterNodeParams {
             policy: policy_from_params(p)?,
         })
     }
+
+    pub fn of_run(common: UavCommon, u: &UavParams) -> Self {
+        Self {
+            common,
+            policy: u.policy,
+        }
+    }
 }
+
+macro_rules! uav_node_params {
+    ($($t:ty),*) => {
+        $(impl crate::host::UavNodeParams for $t {
+            fn common(&self) -> &UavCommon {
+                &self.common
+            }
+        })*
+    };
+}
+uav_node_params!(
+    PlannerNodeParams,
+    DetectorNodeParams,
+    DmpcNodeParams,
+    ReactiveNodeParams,
+    ArbiterNodeParams
+);

@@ -51,7 +51,10 @@ use hcas_ros::{Network, Publisher, RosNode, Subscription};
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
 
-use crate::topics::{self, intent_depth, uav_topic, DEPTH, VIZ_DEPTH};
+use crate::host::OutputSpec;
+use crate::messages::{time_ns, with_type, Stamped, TypeVisitor};
+use crate::topics::{self, uav_topic};
+use crate::NodeKind;
 
 /// Reader cache depth of every recorded topic.
 pub const READER_DEPTH: usize = 1000;
@@ -62,77 +65,6 @@ pub const SETTLE: Duration = Duration::from_millis(500);
 pub const QUIET: Duration = Duration::from_millis(500);
 /// … or this long after the stop request at the latest.
 pub const DRAIN_MAX: Duration = Duration::from_secs(5);
-
-/// Calls `visit::<M>()` with the message type named `type_name` (`pkg/msg/Type`): the
-/// types the hcas nodes publish. `None` for another type.
-pub fn with_type<V: TypeVisitor>(type_name: &str, visit: V) -> Option<V::Output> {
-    use hcas_msgs::msg;
-    macro_rules! dispatch {
-        ($($t:ty),*) => {
-            $(if type_name == <$t as RosMessage>::TYPE_NAME { return Some(visit.visit::<$t>()); })*
-        };
-    }
-    dispatch!(
-        hcas_msgs::rosgraph_msgs::msg::Clock,
-        msg::ObstacleArray,
-        msg::UavState,
-        msg::ReferencePath,
-        msg::HeadingRateCommand,
-        msg::ConflictStatus,
-        msg::Intent,
-        hcas_msgs::visualization_msgs::msg::MarkerArray
-    );
-    None
-}
-
-/// A generic action over a message type (see [`with_type`]).
-pub trait TypeVisitor {
-    type Output;
-    fn visit<M: RosMessage + Stamped>(self) -> Self::Output;
-}
-
-/// The sim time a recorded message is of: the header stamp of the hcas messages,
-/// `/clock`'s time, the first marker's stamp of a `MarkerArray` (every marker of `/viz`
-/// carries its step's stamp). `None` for a message that carries none (an empty
-/// `MarkerArray`).
-pub trait Stamped {
-    fn stamp(&self) -> Option<&Time>;
-}
-
-macro_rules! stamped_by_header {
-    ($($t:ty),*) => {
-        $(impl Stamped for $t {
-            fn stamp(&self) -> Option<&Time> {
-                Some(&self.header.stamp)
-            }
-        })*
-    };
-}
-stamped_by_header!(
-    hcas_msgs::msg::ObstacleArray,
-    hcas_msgs::msg::UavState,
-    hcas_msgs::msg::ReferencePath,
-    hcas_msgs::msg::HeadingRateCommand,
-    hcas_msgs::msg::ConflictStatus,
-    hcas_msgs::msg::Intent
-);
-
-impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
-    fn stamp(&self) -> Option<&Time> {
-        Some(&self.clock)
-    }
-}
-
-impl Stamped for hcas_msgs::visualization_msgs::msg::MarkerArray {
-    fn stamp(&self) -> Option<&Time> {
-        self.markers.first().map(|m| &m.header.stamp)
-    }
-}
-
-/// A ROS time in nanoseconds (ordered like the time).
-pub fn time_ns(t: &Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
-}
 
 /// The newest sim time each publisher of each recorded topic has delivered: what the
 /// end handshake checks (see the module docs). `P` identifies a publisher (its GID).
@@ -177,58 +109,43 @@ pub struct RecordTopic {
 }
 
 impl RecordTopic {
-    fn of<M: RosMessage>(topic: impl Into<String>, depth: usize) -> Self {
+    /// Output `o` on `topic`, in a fleet of `fleet_len` UAVs.
+    fn declared(topic: String, o: &OutputSpec, fleet_len: usize) -> Self {
         Self {
-            topic: topic.into(),
-            type_name: M::TYPE_NAME,
-            offered: QosDescription::reliable(depth as u64),
+            topic,
+            type_name: o.type_name,
+            offered: QosDescription::reliable(o.depth.of(fleet_len) as u64),
         }
     }
 }
 
-/// Every topic of a run of the fleet `uav_ids` (in that order), `/world/truth` first.
+/// Every topic of a run of the fleet `uav_ids` (in that order), from the nodes'
+/// declarations: first the fleet-wide ones (the simulator's `/world/truth`, `/clock`,
+/// `/viz`, then `/fleet/intent`), then per UAV the simulator's `state` and
+/// `detections` and each per-UAV node's outputs, in the chain's order.
 pub fn fleet_topics(uav_ids: &[u32]) -> Vec<RecordTopic> {
-    use hcas_msgs::msg;
-    let mut t = vec![
-        RecordTopic::of::<msg::ObstacleArray>(topics::WORLD_TRUTH, DEPTH),
-        // ClockPublisher: reliable, keep-last 1 (hcas_ros::clock::clock_publisher_qos).
-        RecordTopic::of::<hcas_msgs::rosgraph_msgs::msg::Clock>("/clock", 1),
-        RecordTopic::of::<hcas_msgs::visualization_msgs::msg::MarkerArray>(topics::VIZ, VIZ_DEPTH),
-        RecordTopic::of::<msg::Intent>(topics::FLEET_INTENT, intent_depth(uav_ids.len())),
-    ];
+    let n = uav_ids.len();
+    let outputs: Vec<&OutputSpec> = crate::sensing_sim::OUTPUTS
+        .iter()
+        .chain(
+            NodeKind::PER_UAV
+                .iter()
+                .filter_map(|k| k.spec())
+                .flat_map(|s| s.outputs.iter()),
+        )
+        .collect();
+    let (fleet_wide, per_uav): (Vec<&OutputSpec>, Vec<&OutputSpec>) =
+        outputs.into_iter().partition(|o| o.topic.starts_with('/'));
+    let mut t: Vec<RecordTopic> = fleet_wide
+        .iter()
+        .map(|o| RecordTopic::declared(o.topic.to_string(), o, n))
+        .collect();
     for &id in uav_ids {
-        t.push(RecordTopic::of::<msg::UavState>(
-            uav_topic(id, topics::STATE),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::ObstacleArray>(
-            uav_topic(id, topics::DETECTIONS),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::ReferencePath>(
-            uav_topic(id, topics::REFERENCE_PATH),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::HeadingRateCommand>(
-            uav_topic(id, topics::CMD_TRACK),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::ConflictStatus>(
-            uav_topic(id, topics::CONFLICTS),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::HeadingRateCommand>(
-            uav_topic(id, topics::CMD_DMPC),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::HeadingRateCommand>(
-            uav_topic(id, topics::CMD_REACTIVE),
-            DEPTH,
-        ));
-        t.push(RecordTopic::of::<msg::HeadingRateCommand>(
-            uav_topic(id, topics::CMD),
-            DEPTH,
-        ));
+        t.extend(
+            per_uav
+                .iter()
+                .map(|o| RecordTopic::declared(uav_topic(id, o.topic), o, n)),
+        );
     }
     t
 }

@@ -2,7 +2,7 @@
 //! with their recorded timing, like `ros2 bag play`.
 //!
 //! - One publisher per replayed channel, typed by the channel's schema (the types
-//!   of [`crate::recorder::with_type`]); each message is decoded from its CDR and
+//!   of [`crate::messages::with_type`]); each message is decoded from its CDR and
 //!   published, so the subscribers get the recorded bytes.
 //! - QoS: reliable, volatile, keep-last with the depth of the channel's
 //!   `offered_qos_profiles` (10 when it has none).
@@ -20,7 +20,7 @@ use hcas_bag::Bag;
 use hcas_msgs::RosMessage;
 use hcas_ros::{Network, Publisher, RosNode, Shutdown};
 
-use crate::recorder::{with_type, Stamped, TypeVisitor};
+use crate::messages::{with_type, Stamped, TypeVisitor};
 
 /// How to replay.
 #[derive(Debug, Clone)]

@@ -27,21 +27,41 @@ use hcas_core::metrics::MetricsAccumulator;
 use hcas_core::Layer;
 use hcas_msgs::builtin_interfaces::msg::Time;
 use hcas_msgs::msg;
+use hcas_msgs::rosgraph_msgs::msg::Clock;
 use hcas_msgs::std_msgs::msg::Header;
+use hcas_msgs::visualization_msgs::msg::MarkerArray;
 use hcas_ros::{ros_info, ros_warn, Publisher, RosNode, Subscription};
 use hcas_stack::convert;
 use hcas_stack::fleet_params::SteppingMode;
 use hcas_stack::sim::SimStage;
 use tokio::time::Instant as TokioInstant;
 
+use crate::host::{Depth, Output, OutputSpec};
+use crate::messages::time_ns;
 use crate::params::SimNodeParams;
-use crate::recorder::time_ns;
 use crate::summary::RunSummary;
 use crate::topics::{
-    uav_topic, CMD, DEPTH, DETECTIONS, RECORDED, RECORDING, REFERENCE_PATH, STATE, VIZ, VIZ_DEPTH,
-    WORLD_TRUTH,
+    uav_topic, CLOCK as CLOCK_TOPIC, CMD, DEPTH, DETECTIONS, RECORDED, RECORDING, REFERENCE_PATH,
+    STATE, VIZ, WORLD_TRUTH,
 };
 use crate::viz::{fleet_markers, reference_marker, UavView};
+
+const CLOCK: Output<Clock> = Output::new(CLOCK_TOPIC);
+const TRUTH: Output<msg::ObstacleArray> = Output::new(WORLD_TRUTH);
+const VIZ_OUT: Output<MarkerArray> = Output::new(VIZ);
+const STATE_OUT: Output<msg::UavState> = Output::new(STATE);
+const DETECTIONS_OUT: Output<msg::ObstacleArray> = Output::new(DETECTIONS);
+
+/// What the simulator publishes: fleet-wide topics (absolute) and, for each UAV,
+/// `/uav<i>/state` and `/uav<i>/detections` (relative names). `/clock` keeps only
+/// the newest sample, as `hcas_ros::clock` publishes it.
+pub const OUTPUTS: &[OutputSpec] = &[
+    TRUTH.spec(Depth::Step, false),
+    CLOCK.spec(Depth::Newest, false),
+    VIZ_OUT.spec(Depth::Newest, false),
+    STATE_OUT.spec(Depth::Step, false),
+    DETECTIONS_OUT.spec(Depth::Step, false),
+];
 
 /// How often a lockstep step is resent while commands are missing.
 const RESEND: Duration = Duration::from_secs(1);
@@ -63,15 +83,14 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
     let v = p.sim.vehicle;
     let period = v.period_s;
     let clock_pub = node.clock_publisher()?;
-    let truth_pub = node.publisher::<msg::ObstacleArray>(WORLD_TRUTH, DEPTH)?;
-    let viz_pub =
-        node.publisher::<hcas_msgs::visualization_msgs::msg::MarkerArray>(VIZ, VIZ_DEPTH)?;
+    let truth_pub = node.publisher::<msg::ObstacleArray>(TRUTH.topic, DEPTH)?;
+    let viz_pub = node.publisher::<MarkerArray>(VIZ_OUT.topic, Depth::Newest.of(0))?;
     let mut io = Vec::new();
     for u in &p.scenario.spec.uavs {
         io.push(UavIo {
             id: u.id,
-            state: node.publisher(&uav_topic(u.id, STATE), DEPTH)?,
-            detections: node.publisher(&uav_topic(u.id, DETECTIONS), DEPTH)?,
+            state: node.publisher(&uav_topic(u.id, STATE_OUT.topic), DEPTH)?,
+            detections: node.publisher(&uav_topic(u.id, DETECTIONS_OUT.topic), DEPTH)?,
             cmd: node.subscription(&uav_topic(u.id, CMD), DEPTH)?,
             reference: node.subscription(&uav_topic(u.id, REFERENCE_PATH), DEPTH)?,
         });

@@ -5,7 +5,8 @@
 //! Depths: the nodes drain their subscriptions continuously into per-step buffers,
 //! so a reader cache never holds more than the messages of two or three steps; 10
 //! per topic covers that with room. `/fleet/intent` carries one message per UAV per
-//! step, so its depth grows with the fleet. `/viz` keeps only the newest picture.
+//! step, so its depth grows with the fleet. `/viz` and `/clock` keep only the newest
+//! sample. Each node declares its topics' depths ([`crate::host::Depth`]).
 
 /// `sensing_sim` → per UAV: pose at k and the heading rate applied over k−1.
 pub const STATE: &str = "state";
@@ -25,6 +26,8 @@ pub const CMD_REACTIVE: &str = "cmd/reactive";
 pub const CMD: &str = "cmd";
 /// Every arbiter → every UAV: state and plan (the paper's communication channel).
 pub const FLEET_INTENT: &str = "/fleet/intent";
+/// `sensing_sim` → sim time (`rosgraph_msgs/Clock`).
+pub const CLOCK: &str = "/clock";
 /// `sensing_sim` → every object exactly, each step (ground truth).
 pub const WORLD_TRUTH: &str = "/world/truth";
 /// `sensing_sim` → `visualization_msgs/MarkerArray` for rviz2 and Foxglove.
@@ -44,9 +47,6 @@ pub const RECORDED: &str = "/hcas/recorded";
 
 /// Depth of the per-UAV topics and `/world/truth`.
 pub const DEPTH: usize = 10;
-
-/// Depth of `/viz`.
-pub const VIZ_DEPTH: usize = 1;
 
 /// Depth of `/fleet/intent` for a fleet of `n` UAVs: three steps of every UAV's.
 pub fn intent_depth(n: usize) -> usize {

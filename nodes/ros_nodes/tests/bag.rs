@@ -136,7 +136,7 @@ async fn a_recorded_lockstep_launch_reports_the_launch_metrics() {
     }
     // /clock and /viz carry the step as their stamp, k·T.
     let step_of = |stamp: &hcas_msgs::builtin_interfaces::msg::Time| {
-        (hcas_ros_nodes::recorder::time_ns(stamp) as f64 * 1e-9 / r.run.period_s).round() as u64
+        (hcas_ros_nodes::messages::time_ns(stamp) as f64 * 1e-9 / r.run.period_s).round() as u64
     };
     let clock = bag.decode::<Clock>("/clock").unwrap();
     assert_eq!(step_of(&clock.last().unwrap().msg.clock), steps, "/clock");

@@ -1,0 +1,266 @@
+//! The command line: subcommands and their arguments (clap), and what several
+//! subcommands share.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{Args, Parser, Subcommand};
+use hcas_core::scenario::SensingMode;
+use hcas_stack::Policy;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::commands::replay::parse_replay_node;
+use crate::inputs;
+
+#[derive(Parser)]
+#[command(
+    name = "hcas",
+    version,
+    about = "Hierarchical collision avoidance for fixed-wing UAV fleets"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Start every node of a scenario as a ROS 2 process over DDS (lockstep unless
+    /// `--realtime`), show progress, and print the run's metrics at the end.
+    Launch(LaunchArgs),
+    /// Run one node (what `hcas launch` starts): `hcas node <name> [--ros-args …]`,
+    /// the same as the node's own binary.
+    #[command(hide = true)]
+    Node {
+        /// sensing_sim, path_planner, conflict_detector, dmpc_controller,
+        /// reactive_guard or arbiter.
+        name: String,
+        /// The node's command line (`--ros-args …`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Run one scenario in-process and print its metrics.
+    Simulate(SimulateArgs),
+    /// Print the metrics table of a recorded run from its bag alone (and its plot).
+    Report(ReportArgs),
+    /// Republish a bag on DDS with its recorded timing, like `ros2 bag play`; or, with
+    /// `--node`, feed one node's recorded inputs into its layer and report every step
+    /// where its outputs differ from the recorded ones (exit code 1 if any do).
+    Replay(ReplayArgs),
+    /// Run seeded tests (seed, seed+1, …) in parallel and print a table shaped like
+    /// the paper's Tables 3 and 4.
+    Experiment(ExperimentArgs),
+    /// Run two policies on the same seeds and print the paper's Tables 3 and 4
+    /// side by side (DMPC-only vs hierarchical by default).
+    Compare(CompareArgs),
+    /// Draw a scenario (reference paths, obstacles, initial positions) as SVG; with
+    /// `--steps N` also fly it and draw the tracks.
+    Plot(PlotArgs),
+}
+
+#[derive(Args)]
+pub struct LaunchArgs {
+    #[command(flatten)]
+    pub common: inputs::Common,
+    /// Arbitration policy for every UAV (sets the `policy` parameter).
+    #[arg(long, value_parser = parse_policy)]
+    pub policy: Option<Policy>,
+    /// Sensing model [default: the scenario's].
+    #[arg(long, value_parser = parse_sensing)]
+    pub sensing: Option<SensingMode>,
+    /// Control cycles [default: the scenario's].
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Seed [default: the scenario's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Step on the wall clock (period T) instead of lockstep.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Discover peers on every network interface (a fleet over several hosts);
+    /// by default DDS stays on loopback.
+    #[arg(long)]
+    pub network: bool,
+    /// A node not to start, e.g. `/uav1/dmpc_controller` (another process provides it).
+    #[arg(long, value_name = "NODE")]
+    pub skip: Vec<String>,
+    /// The nodes' log level.
+    #[arg(long, default_value = "warn")]
+    pub log_level: String,
+    /// Also write the run summary (metrics and ground-truth frames, JSON) here.
+    #[arg(long, value_name = "FILE.json")]
+    pub summary: Option<PathBuf>,
+    /// Folder for the generated parameter file and the summary [default: a
+    /// temporary folder].
+    #[arg(long, value_name = "DIR")]
+    pub work_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub bag: BagArgs,
+    /// ROS arguments for every node, after `--ros-args` (e.g. `--ros-args -r
+    /// arbiter:cmd/reactive:=cmd/reactive_alt`).
+    #[arg(last = true, allow_hyphen_values = true)]
+    pub ros_args: Vec<String>,
+}
+
+#[derive(Args)]
+pub struct BagArgs {
+    /// Folder of the run's bag, `<scenario>-<seed>-<UTC>.mcap`.
+    #[arg(long, value_name = "DIR", default_value = "bags")]
+    pub bag_dir: PathBuf,
+    /// Do not record the run.
+    #[arg(long)]
+    pub no_bag: bool,
+}
+
+#[derive(Args)]
+pub struct ReplayArgs {
+    /// The bag.
+    pub bag: PathBuf,
+    /// Playback speed (2 = twice as fast).
+    #[arg(long, default_value_t = 1.0)]
+    pub rate: f64,
+    /// Only these topics (`/clock` is replayed too).
+    #[arg(long, num_args = 1.., value_name = "TOPIC")]
+    pub topics: Vec<String>,
+    /// Rename a topic, `FROM:=TO` (fully qualified names).
+    #[arg(long, value_name = "FROM:=TO")]
+    pub remap: Vec<String>,
+    /// Seconds to wait after creating the publishers, before the first message.
+    #[arg(long, default_value_t = 0.5)]
+    pub delay: f64,
+    /// Discover peers on every network interface instead of loopback only.
+    #[arg(long)]
+    pub network: bool,
+    /// Check this node's layer instead (path_planner, conflict_detector,
+    /// dmpc_controller, reactive_guard, arbiter): no DDS.
+    #[arg(long, value_name = "NODE", value_parser = parse_replay_node)]
+    pub node: Option<hcas_ros_nodes::NodeKind>,
+    /// The UAV whose node `--node` checks.
+    #[arg(long)]
+    pub uav: Option<u32>,
+    /// Parameters of the checked layer (`--params`, `-p`; `--scenario` for path_planner).
+    #[command(flatten)]
+    pub common: inputs::Common,
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Arbitration policy (hierarchical, dmpc_only, track_only) [default: the
+    /// `policy` parameter].
+    #[arg(long, value_parser = parse_policy)]
+    pub policy: Option<Policy>,
+    /// Sensing model [default: the scenario's].
+    #[arg(long, value_parser = parse_sensing)]
+    pub sensing: Option<SensingMode>,
+    /// Control cycles [default: the scenario's].
+    #[arg(long)]
+    pub steps: Option<u64>,
+}
+
+#[derive(Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub common: inputs::Common,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Seed of the run [default: the scenario's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write an SVG of the run (paths, tracks coloured by layer, obstacles, failures).
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub bag: BagArgs,
+}
+
+#[derive(Args)]
+pub struct ReportArgs {
+    /// The bag (`bags/<scenario>-<seed>-<UTC>.mcap`).
+    pub bag: PathBuf,
+    /// Also write an SVG of the run.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Read an unfinished bag (a recording that was killed): every complete chunk.
+    #[arg(long)]
+    pub recover: bool,
+}
+
+#[derive(Args)]
+pub struct ExperimentArgs {
+    #[command(flatten)]
+    pub common: inputs::Common,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Number of tests.
+    #[arg(long, default_value_t = 5)]
+    pub tests: usize,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub common: inputs::Common,
+    /// Sensing model [default: the scenario's].
+    #[arg(long, value_parser = parse_sensing)]
+    pub sensing: Option<SensingMode>,
+    /// Control cycles [default: the scenario's].
+    #[arg(long)]
+    pub steps: Option<u64>,
+    #[arg(long, default_value_t = 5)]
+    pub tests: usize,
+    /// The two policies, baseline first.
+    #[arg(long, value_parser = parse_policy, num_args = 2, default_values = ["dmpc_only", "hierarchical"])]
+    pub policies: Vec<Policy>,
+}
+
+#[derive(Args)]
+pub struct PlotArgs {
+    #[command(flatten)]
+    pub common: inputs::Common,
+    #[arg(long, value_parser = parse_policy)]
+    pub policy: Option<Policy>,
+    #[arg(long, value_parser = parse_sensing)]
+    pub sensing: Option<SensingMode>,
+    /// Steps to fly before drawing [default: 0, the layout only].
+    #[arg(long, default_value_t = 0)]
+    pub steps: u64,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub out: PathBuf,
+}
+
+/// The policy a run uses: the CLI's, else the arbiters' parameter.
+pub fn policy_name(policy: Option<Policy>, inputs: &inputs::Inputs) -> String {
+    match policy {
+        Some(p) => p.to_string(),
+        None => {
+            let mut names: Vec<&str> = inputs.params.uavs.iter().map(|u| u.policy.name()).collect();
+            names.dedup();
+            names.join("/")
+        }
+    }
+}
+
+pub fn parse_policy(s: &str) -> Result<Policy, String> {
+    s.parse()
+}
+
+pub fn parse_sensing(s: &str) -> Result<SensingMode, String> {
+    s.parse()
+}
+
+pub fn progress_bar(total: u64, label: &str) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} steps ({per_sec}, eta {eta})",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    bar.enable_steady_tick(Duration::from_millis(200));
+    bar
+}

@@ -1,0 +1,142 @@
+//! `hcas launch`: every node of a scenario as a ROS 2 process over DDS.
+
+use std::os::unix::process::CommandExt;
+
+use anyhow::{Context, Result};
+use hcas_core::params::ParamValue;
+use hcas_experiment::table;
+use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
+
+use crate::cli::{progress_bar, LaunchArgs};
+
+/// `tests/netns.sh`: runs its arguments in a private network namespace whose only
+/// interface is a loopback with multicast.
+const NETNS_SCRIPT: &str = include_str!("../../../../tests/netns.sh");
+
+/// Where `lo` lacks multicast, DDS bound to loopback discovers nothing
+/// ([`hcas_ros::Network`]): `hcas launch` then runs again, with the same arguments,
+/// inside a private network namespace (`tests/netns.sh`), where the fleet talks over
+/// a loopback of its own. Returns only if that is not needed.
+fn launch_in_private_namespace_if_needed(a: &LaunchArgs) -> Result<()> {
+    if a.network
+        || std::env::var_os("HCAS_NETNS").is_some_and(|v| v == "1")
+        || hcas_ros::loopback_multicast() != Some(false)
+    {
+        return Ok(());
+    }
+    eprintln!(
+        "note: the loopback interface has no multicast, which DDS discovery over 127.0.0.1 \
+         needs; the fleet runs in a private network namespace instead (ROS 2 tools outside \
+         it do not see it: enable multicast on lo as root with `ip link set lo multicast on; \
+         ip route add 224.0.0.0/4 dev lo` to run on this machine's loopback)"
+    );
+    let exe = std::env::current_exe().context("locate the hcas executable")?;
+    let err = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(NETNS_SCRIPT)
+        .arg("netns.sh")
+        .arg(exe)
+        .args(std::env::args_os().skip(1))
+        .exec();
+    Err(anyhow::Error::new(err)
+        .context("run `hcas launch` in a private network namespace (needs bash, unshare and ip)"))
+}
+
+pub fn launch(a: LaunchArgs) -> Result<()> {
+    launch_in_private_namespace_if_needed(&a)?;
+    let files = a.common.files()?;
+    let mut overrides = files.overrides;
+    if let Some(p) = a.policy {
+        overrides.push(("policy".into(), ParamValue::String(p.name().into())));
+    }
+    if a.realtime {
+        overrides.push((
+            "stepping.mode".into(),
+            ParamValue::String("realtime".into()),
+        ));
+    }
+    let work_dir = match &a.work_dir {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("hcas-launch-{}", std::process::id())),
+    };
+    let mut ros_args = a.ros_args;
+    if ros_args.first().map(String::as_str) == Some("--ros-args") {
+        ros_args.remove(0);
+    }
+    let cfg = LaunchConfig {
+        program: NodeProgram::Dispatcher {
+            program: std::env::current_exe().context("locate the hcas executable")?,
+            args: vec!["node".into()],
+        },
+        scenario_file: files.scenario.clone(),
+        params_files: vec![files.params],
+        overrides,
+        seed: a.seed,
+        steps: a.steps,
+        sensing: a.sensing,
+        ros_args,
+        skip: a.skip,
+        network: a.network,
+        domain_id: None,
+        log_level: a.log_level,
+        work_dir: work_dir.clone(),
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("start tokio")?;
+    let (summary, bag) = rt.block_on(async {
+        let launched = if a.bag.no_bag {
+            launch::start(&cfg)?
+        } else {
+            launch::start_recorded(&cfg, &a.bag.bag_dir)?
+        };
+        if let Some(p) = launched.bag_path() {
+            println!("recording to {}", p.display());
+        }
+        println!(
+            "launched {} nodes of {} ({} steps, {}); DDS on {}",
+            launched.nodes.len() + 1,
+            files.scenario.display(),
+            launched.steps,
+            if a.realtime { "realtime" } else { "lockstep" },
+            if a.network {
+                "every interface"
+            } else {
+                "loopback"
+            }
+        );
+        let bar = progress_bar(launched.steps, "launch");
+        let out = launched.wait_recorded(|k| bar.set_position(k)).await;
+        bar.finish_and_clear();
+        out
+    })?;
+    if a.work_dir.is_none() {
+        let _ = std::fs::remove_dir_all(&work_dir);
+    }
+    println!(
+        "scenario {}, sensing {}, seed {}, {} steps, {} in {:.1} s ({:.0} steps/s)\n",
+        summary.scenario,
+        summary.sensing,
+        summary.seed,
+        summary.steps,
+        summary.stepping,
+        summary.wall_s,
+        summary.steps as f64 / summary.wall_s.max(1e-9)
+    );
+    print!("{}", table::run_table(&summary.metrics));
+    if let Some(path) = a.summary {
+        summary.write(&path)?;
+        println!("\nsummary written to {}", path.display());
+    }
+    if let Some(b) = bag {
+        println!(
+            "\nbag written to {} ({} messages, {} chunks)",
+            b.path.display(),
+            b.messages,
+            b.chunks
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,9 @@
+//! One module per `hcas` subcommand.
+
+pub mod compare;
+pub mod experiment;
+pub mod launch;
+pub mod plot;
+pub mod replay;
+pub mod report;
+pub mod simulate;

@@ -1,0 +1,78 @@
+//! `hcas report`: a run's metrics table (and plot) from its bag alone.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Context, Result};
+use hcas_bag::{report, run_frames, Bag};
+use hcas_core::path::ClosedPath;
+use hcas_experiment::table;
+
+use crate::cli::ReportArgs;
+use crate::drawing;
+
+pub fn report_cmd(a: ReportArgs) -> Result<()> {
+    let ReportArgs { bag, plot, recover } = a;
+    report_bag(&bag, plot.as_deref(), recover)
+}
+
+/// Opens a bag for reading: finished (`Bag::open`) or, with `recover`, as much of an
+/// unfinished one as can be read.
+pub fn open_bag(path: &Path, recover: bool) -> Result<Bag> {
+    let bag = if recover {
+        Bag::recover(path)
+    } else {
+        Bag::open(path)
+    };
+    bag.map_err(|e| {
+        let hint = if recover {
+            ""
+        } else {
+            "\n(a recording that was killed has no summary: `hcas report --recover` reads its complete chunks)"
+        };
+        anyhow!("{e}{hint}")
+    })
+}
+
+/// `hcas report`: the run's metrics table from the bag alone, and optionally its plot.
+fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
+    let bag = open_bag(path, recover)?;
+    let r = report(&bag).map_err(|e| {
+        if recover {
+            anyhow!("{e}")
+        } else {
+            anyhow!("{e}\n(an interrupted or killed run: `hcas report --recover` reports the steps it holds)")
+        }
+    })?;
+    let run = &r.run;
+    println!(
+        "bag {}: scenario {}, policy {}, sensing {}, seed {}, {} steps{}\n",
+        path.display(),
+        run.scenario,
+        run.policy,
+        run.sensing,
+        run.seed,
+        r.frames.saturating_sub(1),
+        if r.complete {
+            String::new()
+        } else {
+            format!(
+                " (recovered: {} of the run's {} steps{})",
+                r.frames.saturating_sub(1),
+                run.steps,
+                match r.partial_steps {
+                    0 => String::new(),
+                    n => format!("; {n} later step(s) only partly recorded, left out"),
+                }
+            )
+        }
+    );
+    print!("{}", table::run_table(&r.metrics));
+    if let Some(out) = plot {
+        let f = run_frames(&bag).map_err(|e| anyhow!("{e}"))?;
+        let paths: Vec<(u32, &ClosedPath)> = f.uav_ids.iter().copied().zip(&f.references).collect();
+        drawing::write_run(out, &run.scenario, None, &paths, &f.frames, &r.metrics)
+            .with_context(|| format!("writing plot {}", out.display()))?;
+        println!("\nplot written to {}", out.display());
+    }
+    Ok(())
+}

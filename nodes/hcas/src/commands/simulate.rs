@@ -1,0 +1,73 @@
+//! `hcas simulate`: one scenario in-process, its metrics, optionally its plot and bag.
+
+use anyhow::{Context, Result};
+use hcas_experiment::run::run_observed;
+use hcas_experiment::{run, table, RunConfig};
+
+use crate::cli::{policy_name, progress_bar, SimulateArgs};
+use crate::drawing;
+use crate::sim_bag::SimBagRecorder;
+
+pub fn simulate(a: SimulateArgs) -> Result<()> {
+    let SimulateArgs {
+        common,
+        run: args,
+        seed,
+        plot,
+        bag,
+    } = a;
+    let inputs = common.load()?;
+    let config = RunConfig {
+        policy: args.policy,
+        sensing: args.sensing.unwrap_or(inputs.scenario.spec.sensing),
+        steps: args.steps.unwrap_or(inputs.scenario.spec.steps),
+        seed: seed.unwrap_or(inputs.scenario.spec.seed),
+        keep_frames: plot.is_some(),
+    };
+    let mut recorder = if bag.no_bag {
+        None
+    } else {
+        let spec = &inputs.scenario.spec;
+        let info = hcas_bag::RunInfo {
+            scenario: spec.name.clone(),
+            seed: config.seed,
+            policy: policy_name(config.policy, &inputs),
+            sensing: config.sensing.name().to_string(),
+            radius_safe_m: inputs.params.sim.regions.radius_safe_m,
+            period_s: inputs.params.sim.vehicle.period_s,
+            steps: config.steps,
+            uav_ids: spec.uav_ids(),
+        };
+        Some(SimBagRecorder::create(&bag.bag_dir, &info, &inputs.params)?)
+    };
+    let bar = progress_bar(config.steps, "simulate");
+    let out = match recorder.as_mut() {
+        Some(r) => run_observed(&inputs.scenario, &inputs.params, &config, |_| bar.inc(1), r)?,
+        None => run(&inputs.scenario, &inputs.params, &config, |_| bar.inc(1))?,
+    };
+    bar.finish_and_clear();
+    let written = recorder.map(SimBagRecorder::finish).transpose()?;
+    println!(
+        "scenario {} ({}), policy {}, sensing {}, seed {}, {} steps\n",
+        inputs.scenario.spec.name,
+        inputs.scenario.origin,
+        policy_name(config.policy, &inputs),
+        config.sensing.name(),
+        config.seed,
+        config.steps
+    );
+    print!("{}", table::run_table(&out.metrics));
+    if let Some(path) = plot {
+        drawing::write(&path, &inputs.scenario, &out.frames, &out.metrics)
+            .with_context(|| format!("writing plot {}", path.display()))?;
+        println!("\nplot written to {}", path.display());
+    }
+    if let Some(b) = written {
+        println!(
+            "\nbag written to {} ({} messages)",
+            b.path.display(),
+            b.messages
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,228 @@
+//! A [`StepNode`] over DDS.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use futures::future::BoxFuture;
+use hcas_msgs::RosMessage;
+use hcas_ros::{ros_warn, Publisher, RosNode, Subscription};
+use tokio::sync::mpsc;
+use tokio::task::JoinHandle;
+
+use super::{stepping, Inbox, Offer, StepNode, UavNodeParams};
+use crate::messages::{with_type, Message, Stamped, TypeVisitor};
+
+/// What a subscription forwards to the step loop: input index and message, or why
+/// a sample could not be read.
+type Arrival = (usize, Result<Message, String>);
+
+trait Forward: Send + Sync {
+    fn topic(&self) -> &str;
+    fn forward(self: Box<Self>, index: usize, tx: mpsc::UnboundedSender<Arrival>)
+        -> JoinHandle<()>;
+}
+
+impl<M: RosMessage + Stamped> Forward for Subscription<M> {
+    fn topic(&self) -> &str {
+        Subscription::topic(self)
+    }
+
+    fn forward(
+        self: Box<Self>,
+        index: usize,
+        tx: mpsc::UnboundedSender<Arrival>,
+    ) -> JoinHandle<()> {
+        let sub = Arc::new(*self);
+        tokio::spawn(async move {
+            loop {
+                let arrival = match sub.recv().await {
+                    Ok(m) => Ok(Arc::new(m) as Message),
+                    Err(e) => Err(e.to_string()),
+                };
+                let failed = arrival.is_err();
+                if tx.send((index, arrival)).is_err() {
+                    return;
+                }
+                if failed {
+                    // A reader that keeps failing must not spin.
+                    tokio::time::sleep(Duration::from_millis(10)).await;
+                }
+            }
+        })
+    }
+}
+
+/// Creates a subscription (`E` = [`Box<dyn Forward>`]) or a publisher (`E` =
+/// [`Box<dyn Publish>`]) of the type visited.
+struct Create<'a, P, E> {
+    node: &'a mut RosNode<P>,
+    topic: &'a str,
+    depth: usize,
+    _entity: std::marker::PhantomData<E>,
+}
+
+impl<'a, P, E> Create<'a, P, E> {
+    fn new(node: &'a mut RosNode<P>, topic: &'a str, depth: usize) -> Self {
+        Self {
+            node,
+            topic,
+            depth,
+            _entity: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<P: Send + Sync + 'static> TypeVisitor for Create<'_, P, Box<dyn Forward>> {
+    type Output = Result<Box<dyn Forward>>;
+    fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
+        Ok(Box::new(
+            self.node.subscription::<M>(self.topic, self.depth)?,
+        ))
+    }
+}
+
+trait Publish: Send + Sync {
+    fn publish<'a>(&'a self, m: &'a Message) -> BoxFuture<'a, Result<()>>;
+}
+
+impl<M: RosMessage + Stamped> Publish for Publisher<M> {
+    fn publish<'a>(&'a self, m: &'a Message) -> BoxFuture<'a, Result<()>> {
+        Box::pin(async move {
+            let m = m.as_any().downcast_ref::<M>().ok_or_else(|| {
+                anyhow!(
+                    "{}: a {} message for a {} topic",
+                    Publisher::topic(self),
+                    m.type_name(),
+                    M::TYPE_NAME
+                )
+            })?;
+            self.publish_async(m.clone()).await?;
+            Ok(())
+        })
+    }
+}
+
+impl<P: Send + Sync + 'static> TypeVisitor for Create<'_, P, Box<dyn Publish>> {
+    type Output = Result<Box<dyn Publish>>;
+    fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
+        Ok(Box::new(self.node.publisher::<M>(self.topic, self.depth)?))
+    }
+}
+
+/// Publishes `outputs` on their publishers (`pubs`, by output index of `spec`).
+async fn publish_all(
+    spec: &super::NodeSpec,
+    pubs: &[Box<dyn Publish>],
+    outputs: impl IntoIterator<Item = (&'static str, Message)>,
+) -> Result<()> {
+    for (topic, m) in outputs {
+        let i = spec
+            .output(topic)
+            .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
+        pubs[i].publish(&m).await?;
+    }
+    Ok(())
+}
+
+/// Runs node `N` on `node` until shutdown (Ctrl-C, SIGTERM) or an error (a lockstep
+/// input missing past `stepping.timeout_s`, a failed publish, a failed step).
+pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
+    let params = node.params();
+    let common = params.common();
+    let spec = N::SPEC;
+    spec.check().map_err(|e| anyhow!(e))?;
+    let fleet_len = common.fleet.len();
+    let mut step_node = N::new(&params)?;
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    let mut names = Vec::new();
+    let mut forwarders = Vec::new();
+    for (i, input) in spec.inputs.iter().enumerate() {
+        let create =
+            Create::<_, Box<dyn Forward>>::new(&mut node, input.topic, input.depth(fleet_len));
+        let sub = with_type(input.type_name, create)
+            .ok_or_else(|| {
+                anyhow!(
+                    "{}: input {} of unknown type {}",
+                    spec.name,
+                    input.topic,
+                    input.type_name
+                )
+            })?
+            .with_context(|| format!("subscribe to {}", input.topic))?;
+        names.push(sub.topic().to_string());
+        forwarders.push(sub.forward(i, tx.clone()));
+    }
+    drop(tx);
+    let mut pubs = Vec::new();
+    for output in spec.outputs {
+        let create =
+            Create::<_, Box<dyn Publish>>::new(&mut node, output.topic, output.depth.of(fleet_len));
+        let p = with_type(output.type_name, create)
+            .ok_or_else(|| {
+                anyhow!(
+                    "{}: output {} of unknown type {}",
+                    spec.name,
+                    output.topic,
+                    output.type_name
+                )
+            })?
+            .with_context(|| format!("publish on {}", output.topic))?;
+        pubs.push(p);
+    }
+    let mut inbox = Inbox::new(spec, stepping(common), common.fleet.clone(), names)?;
+    let log = node.logger();
+    let shutdown = node.shutdown_signal();
+    let fqn = node.fully_qualified_name().to_string();
+    let mut unreadable = 0u64;
+    let result: Result<()> = async {
+        loop {
+            while let Some(k) = inbox.ready(Instant::now()) {
+                let outputs = step_node
+                    .step(&inbox.inputs(k, Some(&log)))
+                    .with_context(|| format!("{fqn}: step {k}"))?;
+                publish_all(spec, &pubs, outputs.iter().cloned()).await?;
+                inbox.done(k, outputs, Instant::now());
+            }
+            let timeout = inbox.timeout_at().map(tokio::time::Instant::from_std);
+            let deadline = inbox.realtime_deadline_at().map(tokio::time::Instant::from_std);
+            tokio::select! {
+                _ = shutdown.wait() => return Ok(()),
+                a = rx.recv() => match a {
+                    Some((i, Ok(m))) => {
+                        if let Offer::Resend(step) = inbox.offer(i, m, Instant::now()) {
+                            publish_all(spec, &pubs, inbox.resend(step)).await?;
+                        }
+                    }
+                    Some((i, Err(e))) => {
+                        unreadable += 1;
+                        ros_warn!(log, "{}: sample dropped: {e}", inbox.name(i));
+                    }
+                    None => return Ok(()),
+                },
+                _ = tokio::time::sleep_until(deadline.unwrap_or_else(tokio::time::Instant::now)), if deadline.is_some() => {}
+                _ = tokio::time::sleep_until(timeout.unwrap_or_else(tokio::time::Instant::now)), if timeout.is_some() => {
+                    return Err(inbox.timeout_error(&fqn));
+                }
+            }
+        }
+    }
+    .await;
+    if let Some(w) = step_node.finish() {
+        ros_warn!(log, "{w}");
+    }
+    if unreadable > 0 {
+        ros_warn!(
+            log,
+            "{unreadable} samples could not be read and were dropped"
+        );
+    }
+    hcas_ros::logging::shutting_down();
+    for f in forwarders {
+        f.abort();
+        let _ = f.await;
+    }
+    drop(pubs);
+    node.shutdown().await;
+    result
+}

@@ -1,0 +1,144 @@
+//! The message types the hcas graph carries, as generic code sees them: dispatch by
+//! type name ([`with_type`]), each message's sim time and step ([`Stamped`]), and a
+//! message with its type erased ([`AnyMessage`]) for the node host, the recorder and
+//! replay, which handle every topic alike.
+
+use std::any::Any;
+use std::fmt::Debug;
+use std::sync::Arc;
+
+use hcas_msgs::builtin_interfaces::msg::Time;
+use hcas_msgs::RosMessage;
+
+/// Calls `visit::<M>()` with the message type named `type_name` (`pkg/msg/Type`): the
+/// types the hcas nodes publish. `None` for another type.
+pub fn with_type<V: TypeVisitor>(type_name: &str, visit: V) -> Option<V::Output> {
+    use hcas_msgs::msg;
+    macro_rules! dispatch {
+        ($($t:ty),*) => {
+            $(if type_name == <$t as RosMessage>::TYPE_NAME { return Some(visit.visit::<$t>()); })*
+        };
+    }
+    dispatch!(
+        hcas_msgs::rosgraph_msgs::msg::Clock,
+        msg::ObstacleArray,
+        msg::UavState,
+        msg::ReferencePath,
+        msg::HeadingRateCommand,
+        msg::ConflictStatus,
+        msg::Intent,
+        hcas_msgs::visualization_msgs::msg::MarkerArray
+    );
+    None
+}
+
+/// A generic action over a message type (see [`with_type`]).
+pub trait TypeVisitor {
+    type Output;
+    fn visit<M: RosMessage + Stamped>(self) -> Self::Output;
+}
+
+/// Which step of which UAV a message is of: the `step` and `uav_id` fields of the
+/// hcas messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepKey {
+    /// Simulation step k.
+    pub step: u64,
+    /// The UAV the message is about or from (0 on `/world/truth`).
+    pub uav_id: u32,
+}
+
+/// The sim time a message is of: the header stamp of the hcas messages, `/clock`'s
+/// time, the first marker's stamp of a `MarkerArray` (every marker of `/viz` carries
+/// its step's stamp). `None` for a message that carries none (an empty
+/// `MarkerArray`). The hcas messages also carry their [`StepKey`].
+pub trait Stamped {
+    fn stamp(&self) -> Option<&Time>;
+    /// The step and UAV of an hcas message; `None` for the standard types.
+    fn step_key(&self) -> Option<StepKey> {
+        None
+    }
+}
+
+macro_rules! stamped_by_header {
+    ($($t:ty),*) => {
+        $(impl Stamped for $t {
+            fn stamp(&self) -> Option<&Time> {
+                Some(&self.header.stamp)
+            }
+            fn step_key(&self) -> Option<StepKey> {
+                Some(StepKey { step: self.step, uav_id: self.uav_id })
+            }
+        })*
+    };
+}
+stamped_by_header!(
+    hcas_msgs::msg::ObstacleArray,
+    hcas_msgs::msg::UavState,
+    hcas_msgs::msg::ReferencePath,
+    hcas_msgs::msg::HeadingRateCommand,
+    hcas_msgs::msg::ConflictStatus,
+    hcas_msgs::msg::Intent
+);
+
+impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
+    fn stamp(&self) -> Option<&Time> {
+        Some(&self.clock)
+    }
+}
+
+impl Stamped for hcas_msgs::visualization_msgs::msg::MarkerArray {
+    fn stamp(&self) -> Option<&Time> {
+        self.markers.first().map(|m| &m.header.stamp)
+    }
+}
+
+/// A ROS time in nanoseconds (ordered like the time).
+pub fn time_ns(t: &Time) -> i64 {
+    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+}
+
+/// A message of any of the graph's types, its type erased.
+pub trait AnyMessage: Any + Debug + Send + Sync {
+    /// For downcasting to the concrete type.
+    fn as_any(&self) -> &dyn Any;
+    /// `pkg/msg/Type`.
+    fn type_name(&self) -> &'static str;
+    /// See [`Stamped::step_key`].
+    fn step_key(&self) -> Option<StepKey>;
+    /// The message as JSON (field names as in the `.msg` file), for comparisons.
+    fn to_json(&self) -> serde_json::Value;
+}
+
+impl<M: RosMessage + Stamped> AnyMessage for M {
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn type_name(&self) -> &'static str {
+        M::TYPE_NAME
+    }
+    fn step_key(&self) -> Option<StepKey> {
+        Stamped::step_key(self)
+    }
+    fn to_json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// A shared, type-erased message.
+pub type Message = Arc<dyn AnyMessage>;
+
+/// Decodes CDR bytes of the type named `type_name` into a [`Message`]: `None` for a
+/// type the graph does not carry.
+pub fn decode_cdr(type_name: &str, cdr: &[u8]) -> Option<Result<Message, String>> {
+    struct Decode<'a>(&'a [u8]);
+    impl TypeVisitor for Decode<'_> {
+        type Output = Result<Message, String>;
+        fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
+            hcas_msgs::cdr::from_bytes::<M>(self.0)
+                .map(|m| Arc::new(m) as Message)
+                .map_err(|e| e.to_string())
+        }
+    }
+    with_type(type_name, Decode(cdr))
+}
