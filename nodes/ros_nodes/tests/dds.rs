@@ -9,6 +9,8 @@
 //! Each test uses its own DDS domain, so they may run in parallel.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hcas_core::params::{ParamError, ParamFile, ParamSet, ParamValue};
@@ -76,16 +78,45 @@ async fn launch_and_wait(cfg: &LaunchConfig, limit_s: u64) -> RunSummary {
         .unwrap_or_else(|e| panic!("launch: {e:#}"))
 }
 
+/// The DDS run `dds` flew exactly the in-process run `local`: every UAV's layer,
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "opens DDS participants: run inside tests/netns.sh"]
-async fn lockstep_dds_run_equals_the_in_process_run() {
-    const STEPS: u64 = 600;
-    let dds = launch_and_wait(
-        &config("params/scenarios/paper.yaml", 41, STEPS, "equal"),
-        600,
+async fn a_layer_node_paused_for_5_s_mid_run_changes_nothing() {
+    const STEPS: u64 = 150;
+    let cfg = config("params/scenarios/paper.yaml", 44, STEPS, "paused");
+    let l = launch::start(&cfg).unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let pid = l
+        .nodes
+        .iter()
+        .find(|(name, _)| name == "/uav2/dmpc_controller")
+        .and_then(|(_, child)| child.id())
+        .expect("/uav2/dmpc_controller runs") as libc::pid_t;
+    let step = Arc::new(AtomicU64::new(0));
+    let seen = Arc::clone(&step);
+    let pause = tokio::spawn(async move {
+        while seen.load(Ordering::Relaxed) < 40 {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        // SAFETY: kill(2) on a child of this process, with a valid signal.
+        unsafe { libc::kill(pid, libc::SIGSTOP) };
+        tokio::time::sleep(Duration::from_secs(5)).await;
+        unsafe { libc::kill(pid, libc::SIGCONT) };
+    });
+    let dds = tokio::time::timeout(
+        Duration::from_secs(300),
+        l.wait(|k| step.store(k, Ordering::Relaxed)),
     )
-    .await;
+    .await
+    .expect("the launch did not finish within 300 s")
+    .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    pause.await.unwrap();
     let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    assert_same_run(&dds, &local);
+}
+
+/// state and command at every step (to 1e-9), and the same metrics.
+fn assert_same_run(dds: &RunSummary, local: &hcas_experiment::RunOutput) {
     assert_eq!(dds.frames.len(), local.frames.len());
     let mut worst = 0.0f64;
     for (a, b) in dds.frames.iter().zip(&local.frames) {
@@ -114,7 +145,10 @@ async fn lockstep_dds_run_equals_the_in_process_run() {
             }
         }
     }
-    eprintln!("largest difference over {STEPS} steps: {worst:e}");
+    eprintln!(
+        "largest difference over {} steps: {worst:e}",
+        local.frames.len()
+    );
     let (m, n) = (&dds.metrics, &local.metrics);
     assert_eq!(
         (
@@ -135,11 +169,24 @@ async fn lockstep_dds_run_equals_the_in_process_run() {
     assert!((m.min_separation_m - n.min_separation_m).abs() <= 1e-9);
     assert!((m.distance_per_uav_m - n.distance_per_uav_m).abs() <= 1e-6);
     assert_eq!(m.layer_share, n.layer_share);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn lockstep_dds_run_equals_the_in_process_run() {
+    const STEPS: u64 = 600;
+    let dds = launch_and_wait(
+        &config("params/scenarios/paper.yaml", 41, STEPS, "equal"),
+        600,
+    )
+    .await;
+    let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    assert_same_run(&dds, &local);
     // The run is not trivial: some layer other than tracking flew.
     assert!(
-        m.layer_share[1..4].iter().sum::<f64>() > 0.0,
+        dds.metrics.layer_share[1..4].iter().sum::<f64>() > 0.0,
         "{:?}",
-        m.layer_share
+        dds.metrics.layer_share
     );
 }
 
