@@ -9,6 +9,8 @@ use std::sync::Arc;
 
 use hcas_msgs::builtin_interfaces::msg::Time;
 use hcas_msgs::RosMessage;
+use hcas_stack::convert::ConvertError;
+use hcas_stack::validate;
 
 /// Calls `visit::<M>()` with the message type named `type_name` (`pkg/msg/Type`): the
 /// types the hcas nodes publish. `None` for another type.
@@ -58,10 +60,15 @@ pub trait Stamped {
     fn step_key(&self) -> Option<StepKey> {
         None
     }
+    /// Whether a node may use the message ([`hcas_stack::validate`]): the first field
+    /// at fault otherwise. The standard types are not read by the layers.
+    fn check(&self) -> Result<(), ConvertError> {
+        Ok(())
+    }
 }
 
 macro_rules! stamped_by_header {
-    ($($t:ty),*) => {
+    ($($t:ty => $check:path),*) => {
         $(impl Stamped for $t {
             fn stamp(&self) -> Option<&Time> {
                 Some(&self.header.stamp)
@@ -69,16 +76,19 @@ macro_rules! stamped_by_header {
             fn step_key(&self) -> Option<StepKey> {
                 Some(StepKey { step: self.step, uav_id: self.uav_id })
             }
+            fn check(&self) -> Result<(), ConvertError> {
+                $check(self)
+            }
         })*
     };
 }
 stamped_by_header!(
-    hcas_msgs::msg::ObstacleArray,
-    hcas_msgs::msg::UavState,
-    hcas_msgs::msg::ReferencePath,
-    hcas_msgs::msg::HeadingRateCommand,
-    hcas_msgs::msg::ConflictStatus,
-    hcas_msgs::msg::Intent
+    hcas_msgs::msg::ObstacleArray => validate::obstacle_array,
+    hcas_msgs::msg::UavState => validate::uav_state,
+    hcas_msgs::msg::ReferencePath => validate::reference_path,
+    hcas_msgs::msg::HeadingRateCommand => validate::command,
+    hcas_msgs::msg::ConflictStatus => validate::conflict_status,
+    hcas_msgs::msg::Intent => validate::intent
 );
 
 impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
@@ -106,6 +116,8 @@ pub trait AnyMessage: Any + Debug + Send + Sync {
     fn type_name(&self) -> &'static str;
     /// See [`Stamped::step_key`].
     fn step_key(&self) -> Option<StepKey>;
+    /// See [`Stamped::check`].
+    fn check(&self) -> Result<(), ConvertError>;
     /// The message as JSON (field names as in the `.msg` file), for comparisons.
     fn to_json(&self) -> serde_json::Value;
 }
@@ -119,6 +131,9 @@ impl<M: RosMessage + Stamped> AnyMessage for M {
     }
     fn step_key(&self) -> Option<StepKey> {
         Stamped::step_key(self)
+    }
+    fn check(&self) -> Result<(), ConvertError> {
+        Stamped::check(self)
     }
     fn to_json(&self) -> serde_json::Value {
         serde_json::to_value(self).unwrap_or(serde_json::Value::Null)

@@ -117,17 +117,29 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
         timeout: Duration::from_secs(1),
         deadline: Duration::from_secs(1),
     };
-    let mut inbox = Inbox::new(spec, stepping, run.fleet.clone(), names.clone())?;
+    let mut inbox = Inbox::new(spec, stepping, run.uav, run.fleet.clone(), names.clone())?;
     let now = Instant::now();
     let topics: Vec<&str> = names.iter().map(String::as_str).collect();
+    // Recorded inputs the node would not take, by step: the first reason of each.
+    let mut rejected: BTreeMap<u64, String> = BTreeMap::new();
     for m in run.bag.messages(Some(&topics))? {
         let m = m?;
         let Some(i) = names.iter().position(|n| *n == m.channel.topic) else {
             continue;
         };
         let msg = decode(bag_path, &m.channel.topic, &m.channel.type_name, &m.data)?;
+        let step = msg.step_key().map(|k| k.step);
         // The first copy of each step is kept: later ones are lockstep resends.
-        inbox.offer(i, msg, now);
+        let offer = inbox.offer(i, msg, now);
+        if let (Some(reason), Some(step)) = (offer.rejection(), step) {
+            let detail = match &offer {
+                crate::host::Offer::Invalid(e) => e.to_string(),
+                _ => reason.to_string(),
+            };
+            rejected
+                .entry(step)
+                .or_insert_with(|| format!("{} step {step}: {detail}", m.channel.topic));
+        }
     }
     // The recorded outputs of this UAV, by output and step (first copy of each).
     let mut recorded: Vec<BTreeMap<u64, Message>> = vec![BTreeMap::new(); spec.outputs.len()];

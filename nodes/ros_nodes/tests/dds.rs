@@ -17,7 +17,7 @@ use hcas_core::params::{ParamError, ParamFile, ParamSet, ParamValue};
 use hcas_core::scenario::Scenario;
 use hcas_core::Layer;
 use hcas_experiment::{run, RunConfig};
-use hcas_msgs::msg::{ConflictStatus, HeadingRateCommand};
+use hcas_msgs::msg::{ConflictStatus, HeadingRateCommand, Intent, State2D, UavState};
 use hcas_ros::{Network, RosNode};
 use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
 use hcas_ros_nodes::summary::RunSummary;
@@ -192,6 +192,105 @@ async fn lockstep_dds_run_equals_the_in_process_run() {
 
 fn no_params(_: &ParamSet) -> Result<(), ParamError> {
     Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn bad_messages_on_every_kind_of_input_change_nothing() {
+    const DOMAIN: u16 = 45;
+    const STEPS: u64 = 150;
+    let cfg = config("params/scenarios/paper.yaml", DOMAIN, STEPS, "hostile");
+    // A foreign node publishing, a few steps ahead of the run, messages no node may
+    // use: a NaN command marked valid, an unknown layer, a state at NaN, an intent
+    // "from UAV 3" with an infinite prediction, a state of another UAV.
+    let mut node = RosNode::builder("hostile")
+        .domain_id(DOMAIN)
+        .network(Network::Loopback)
+        .install_signals(false)
+        .args(Vec::<String>::new())
+        .build(no_params)
+        .unwrap();
+    let dmpc = node
+        .publisher::<HeadingRateCommand>("/uav1/cmd/dmpc", 10)
+        .unwrap();
+    let reactive = node
+        .publisher::<HeadingRateCommand>("/uav1/cmd/reactive", 10)
+        .unwrap();
+    let state = node.publisher::<UavState>("/uav2/state", 10).unwrap();
+    let intent = node.publisher::<Intent>("/fleet/intent", 30).unwrap();
+    let step = Arc::new(AtomicU64::new(0));
+    let seen = Arc::clone(&step);
+    let hostile = tokio::spawn(async move {
+        let mut sent = 0u64;
+        loop {
+            let now = seen.load(Ordering::Relaxed);
+            for k in now..now + 5 {
+                let nan_cmd = HeadingRateCommand {
+                    uav_id: 1,
+                    step: k,
+                    layer: HeadingRateCommand::DMPC,
+                    heading_rate: f64::NAN,
+                    valid: true,
+                    ..Default::default()
+                };
+                let bad_layer = HeadingRateCommand {
+                    uav_id: 1,
+                    step: k,
+                    layer: 9,
+                    heading_rate: 0.3,
+                    valid: true,
+                    ..Default::default()
+                };
+                let mut nan_state = UavState {
+                    uav_id: 2,
+                    step: k,
+                    speed: 25.0,
+                    ..Default::default()
+                };
+                nan_state.pose.x = f64::NAN;
+                let other_uav = UavState {
+                    uav_id: 4,
+                    step: k,
+                    speed: 25.0,
+                    ..Default::default()
+                };
+                let mut inf_intent = Intent {
+                    uav_id: 3,
+                    step: k,
+                    dt: 0.1,
+                    ..Default::default()
+                };
+                inf_intent.predicted.push(State2D {
+                    x: f64::INFINITY,
+                    ..Default::default()
+                });
+                let _ = dmpc.publish_async(nan_cmd).await;
+                let _ = reactive.publish_async(bad_layer).await;
+                let _ = state.publish_async(nan_state).await;
+                let _ = state.publish_async(other_uav).await;
+                let _ = intent.publish_async(inf_intent).await;
+                sent += 5;
+            }
+            if now >= STEPS {
+                return sent;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    });
+    let l = launch::start(&cfg).unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let dds = tokio::time::timeout(
+        Duration::from_secs(300),
+        l.wait(|k| step.store(k, Ordering::Relaxed)),
+    )
+    .await
+    .expect("the launch did not finish within 300 s")
+    .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    step.store(STEPS, Ordering::Relaxed);
+    let sent = hostile.await.unwrap();
+    assert!(sent > 0);
+    let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    assert_same_run(&dds, &local);
+    node.shutdown().await;
 }
 
 /// The heading rate the replacement inner layer commands (no layer of ours gives it).

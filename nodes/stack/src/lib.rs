@@ -9,6 +9,7 @@ pub mod convert;
 pub mod fleet_params;
 pub mod sim;
 pub mod stack;
+pub mod validate;
 
 pub use fleet_params::{FleetParams, ParamsError};
 pub use hcas_arbiter::Policy;

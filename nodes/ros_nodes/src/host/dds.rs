@@ -110,6 +110,37 @@ impl<P: Send + Sync + 'static> TypeVisitor for Create<'_, P, Box<dyn Publish>> {
     }
 }
 
+/// Rejected messages counted by topic and reason. A warning is due at the 1st, 10th,
+/// 100th, … of each (so a flood cannot flood the log).
+#[derive(Debug, Default)]
+struct Rejections {
+    counts: std::collections::BTreeMap<(String, &'static str), u64>,
+}
+
+impl Rejections {
+    /// Counts one; the count so far when a warning is due.
+    fn count(&mut self, topic: &str, reason: &'static str) -> Option<u64> {
+        let n = self.counts.entry((topic.to_string(), reason)).or_default();
+        *n += 1;
+        let mut due = 1;
+        while due < *n {
+            due = due.saturating_mul(10);
+        }
+        (due == *n).then_some(*n)
+    }
+
+    /// `topic reason ×n, …`, or `None` when nothing was rejected.
+    fn summary(&self) -> Option<String> {
+        (!self.counts.is_empty()).then(|| {
+            self.counts
+                .iter()
+                .map(|((t, r), n)| format!("{t} {r} ×{n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+    }
+}
+
 /// Publishes `outputs` on their publishers (`pubs`, by output index of `spec`).
 async fn publish_all(
     spec: &super::NodeSpec,
@@ -170,11 +201,17 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
             .with_context(|| format!("publish on {}", output.topic))?;
         pubs.push(p);
     }
-    let mut inbox = Inbox::new(spec, stepping(common), common.fleet.clone(), names)?;
+    let mut inbox = Inbox::new(
+        spec,
+        stepping(common),
+        common.uav_id,
+        common.fleet.clone(),
+        names,
+    )?;
     let log = node.logger();
     let shutdown = node.shutdown_signal();
     let fqn = node.fully_qualified_name().to_string();
-    let mut unreadable = 0u64;
+    let mut rejections = Rejections::default();
     let result: Result<()> = async {
         loop {
             while let Some(k) = inbox.ready(Instant::now()) {
@@ -189,14 +226,26 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
             tokio::select! {
                 _ = shutdown.wait() => return Ok(()),
                 a = rx.recv() => match a {
-                    Some((i, Ok(m))) => {
-                        if let Offer::Resend(step) = inbox.offer(i, m, Instant::now()) {
-                            publish_all(spec, &pubs, inbox.resend(step)).await?;
+                    Some((i, Ok(m))) => match inbox.offer(i, m, Instant::now()) {
+                        Offer::Resend(step) => publish_all(spec, &pubs, inbox.resend(step)).await?,
+                        offer => {
+                            if let Some(reason) = offer.rejection() {
+                                let detail = match &offer {
+                                    Offer::Invalid(e) => e.to_string(),
+                                    Offer::WrongUav(id) => format!("uav_id {id}"),
+                                    Offer::TooFarAhead(k) => format!("step {k}"),
+                                    _ => String::new(),
+                                };
+                                if let Some(n) = rejections.count(inbox.name(i), reason) {
+                                    ros_warn!(log, "{}: message rejected ({reason}: {detail}); {n} so far", inbox.name(i));
+                                }
+                            }
                         }
-                    }
+                    },
                     Some((i, Err(e))) => {
-                        unreadable += 1;
-                        ros_warn!(log, "{}: sample dropped: {e}", inbox.name(i));
+                        if let Some(n) = rejections.count(inbox.name(i), "unreadable") {
+                            ros_warn!(log, "{}: sample dropped, unreadable: {e}; {n} so far", inbox.name(i));
+                        }
                     }
                     None => return Ok(()),
                 },
@@ -211,11 +260,8 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
     if let Some(w) = step_node.finish() {
         ros_warn!(log, "{w}");
     }
-    if unreadable > 0 {
-        ros_warn!(
-            log,
-            "{unreadable} samples could not be read and were dropped"
-        );
+    if let Some(summary) = rejections.summary() {
+        ros_warn!(log, "messages rejected: {summary}");
     }
     hcas_ros::logging::shutting_down();
     for f in forwarders {
@@ -225,4 +271,24 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
     drop(pubs);
     node.shutdown().await;
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Rejections;
+
+    #[test]
+    fn rejections_warn_at_the_first_tenth_and_hundredth_of_each() {
+        let mut r = Rejections::default();
+        let due: Vec<u64> = (0..150)
+            .filter_map(|_| r.count("/uav1/cmd/dmpc", "invalid field"))
+            .collect();
+        assert_eq!(due, vec![1, 10, 100]);
+        assert_eq!(r.count("/fleet/intent", "invalid field"), Some(1));
+        assert_eq!(
+            r.summary().unwrap(),
+            "/fleet/intent invalid field ×1, /uav1/cmd/dmpc invalid field ×150"
+        );
+        assert_eq!(Rejections::default().summary(), None);
+    }
 }

@@ -23,8 +23,12 @@ use hcas_ros::Logger;
 use super::spec::{Completion, Input, NodeSpec, Output, Realtime, Role};
 use crate::messages::{Message, StepKey};
 
+/// How far past the step waited for an input may be stamped: no node runs more than
+/// a step or two ahead of another, so a message further ahead is not of this run.
+pub const MAX_STEPS_AHEAD: u64 = 1000;
+
 /// What became of a message offered to the [`Inbox`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Offer {
     /// Kept for its step.
     Stored,
@@ -40,6 +44,30 @@ pub enum Offer {
     NoStep,
     /// No input has this index.
     UnknownInput,
+    /// Rejected: a field no node may use (non-finite, beyond physical bounds, an
+    /// unknown code; [`hcas_stack::validate`]).
+    Invalid(hcas_stack::convert::ConvertError),
+    /// Rejected: a per-UAV input about another UAV.
+    WrongUav(u32),
+    /// Rejected: stamped more than [`MAX_STEPS_AHEAD`] past the step waited for.
+    TooFarAhead(u64),
+}
+
+impl Offer {
+    /// Why the message was rejected, as a short reason to count by; `None` for a
+    /// message kept, or dropped as part of normal stepping (a duplicate, a stale copy,
+    /// a resend).
+    pub fn rejection(&self) -> Option<&'static str> {
+        match self {
+            Offer::Stored | Offer::Resend(_) | Offer::Duplicate | Offer::Stale => None,
+            Offer::NotInFleet => Some("uav_id not in the fleet"),
+            Offer::NoStep => Some("no step"),
+            Offer::UnknownInput => Some("unknown input"),
+            Offer::Invalid(_) => Some("invalid field"),
+            Offer::WrongUav(_) => Some("another UAV's"),
+            Offer::TooFarAhead(_) => Some("step too far ahead"),
+        }
+    }
 }
 
 /// What a step published, by output topic, in publishing order.
@@ -87,6 +115,8 @@ struct Recent {
 pub struct Inbox {
     spec: &'static NodeSpec,
     lockstep: bool,
+    /// The UAV this node serves: per-UAV inputs must be about it.
+    uav_id: u32,
     fleet: Vec<u32>,
     /// Resolved topic names, by input (for errors and logs).
     names: Vec<String>,
@@ -114,11 +144,13 @@ pub struct Stepping {
 }
 
 impl Inbox {
-    /// An inbox for `spec`, whose inputs resolve to `names` (in declaration order), for
-    /// the fleet `fleet` (UAV ids in scenario order: the order fleet inputs are given).
+    /// An inbox for `spec` of UAV `uav_id`, whose inputs resolve to `names` (in
+    /// declaration order), for the fleet `fleet` (UAV ids in scenario order: the order
+    /// fleet inputs are given).
     pub fn new(
         spec: &'static NodeSpec,
         stepping: Stepping,
+        uav_id: u32,
         fleet: Vec<u32>,
         names: Vec<String>,
     ) -> Result<Self> {
@@ -139,6 +171,7 @@ impl Inbox {
         Ok(Self {
             spec,
             lockstep: stepping.lockstep,
+            uav_id,
             fleet,
             names,
             buffers: spec
@@ -186,7 +219,8 @@ impl Inbox {
         }
     }
 
-    /// Offers message `msg` of input `input`, arrived at `now`.
+    /// Offers message `msg` of input `input`, arrived at `now`. Every message is
+    /// checked first: one that fails is rejected and never reaches a step.
     pub fn offer(&mut self, input: usize, msg: Message, now: Instant) -> Offer {
         let Some(spec) = self.spec.inputs.get(input) else {
             return Offer::UnknownInput;
@@ -194,8 +228,20 @@ impl Inbox {
         let Some(StepKey { step, uav_id }) = msg.step_key() else {
             return Offer::NoStep;
         };
+        if let Err(e) = msg.check() {
+            return Offer::Invalid(e);
+        }
+        if self
+            .next
+            .is_some_and(|n| step > n.saturating_add(MAX_STEPS_AHEAD))
+        {
+            return Offer::TooFarAhead(step);
+        }
         match spec.role {
             Role::Step(_) => {
+                if uav_id != self.uav_id {
+                    return Offer::WrongUav(uav_id);
+                }
                 if spec.resend
                     && self.lockstep
                     && (self.last_done == Some(step) || self.has(input, step))
@@ -589,7 +635,7 @@ mod tests {
             timeout: TIMEOUT,
             deadline: DEADLINE,
         };
-        Inbox::new(spec, stepping, vec![1, 2], names).unwrap()
+        Inbox::new(spec, stepping, 1, vec![1, 2], names).unwrap()
     }
 
     fn state(step: u64) -> Message {
@@ -622,6 +668,7 @@ mod tests {
         Arc::new(msg::Intent {
             uav_id,
             step,
+            dt: 0.1,
             ..Default::default()
         })
     }
@@ -633,6 +680,7 @@ mod tests {
             msg::Intent {
                 uav_id: 1,
                 step,
+                dt: 0.1,
                 ..Default::default()
             },
         );
@@ -864,6 +912,59 @@ mod tests {
     }
 
     #[test]
+    fn a_bad_message_is_rejected_and_the_good_copy_after_it_is_kept() {
+        let t0 = Instant::now();
+        let mut b = inbox(&FOLLOWER, true);
+        let mut nan = msg::UavState {
+            uav_id: 1,
+            step: 0,
+            ..Default::default()
+        };
+        nan.pose.x = f64::NAN;
+        let offer = b.offer(0, Arc::new(nan), t0);
+        assert_eq!(offer.rejection(), Some("invalid field"));
+        let Offer::Invalid(e) = offer else {
+            panic!("{offer:?}")
+        };
+        assert_eq!(
+            e.to_string(),
+            "hcas_msgs/msg/UavState.pose.x: NaN is not finite"
+        );
+        let other = Arc::new(msg::UavState {
+            uav_id: 2,
+            step: 0,
+            ..Default::default()
+        });
+        assert_eq!(b.offer(0, other, t0), Offer::WrongUav(2));
+        assert_eq!(
+            b.offer(0, state(MAX_STEPS_AHEAD + 1), t0),
+            Offer::TooFarAhead(MAX_STEPS_AHEAD + 1)
+        );
+        let layer9: Message = Arc::new(msg::ConflictStatus {
+            uav_id: 1,
+            step: 0,
+            conflicts: vec![msg::Conflict {
+                region: 9,
+                ..Default::default()
+            }],
+            ..Default::default()
+        });
+        assert!(matches!(b.offer(1, layer9, t0), Offer::Invalid(_)));
+        // Nothing rejected started the step's clock or took its place.
+        assert_eq!(b.timeout_at(), None);
+        assert_eq!(b.offer(0, state(0), t0), Offer::Stored);
+        assert_eq!(b.offer(1, conflicts(0, 0), t0), Offer::Stored);
+        assert_eq!(b.ready(t0), Some(0));
+        assert!(b
+            .inputs(0, None)
+            .require(&STATE)
+            .unwrap()
+            .pose
+            .x
+            .is_finite());
+    }
+
+    #[test]
     fn every_node_declaration_is_consistent() {
         for kind in crate::NodeKind::PER_UAV {
             let spec = kind.spec().unwrap();
@@ -899,6 +1000,7 @@ mod tests {
                 timeout: TIMEOUT,
                 deadline: DEADLINE,
             },
+            1,
             vec![1],
             vec!["/uav1/state".into()],
         )
