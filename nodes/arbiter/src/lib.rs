@@ -26,7 +26,7 @@
 //! A selected layer without a valid answer falls back to the next one down (the
 //! tracking command is always valid) and the fallback is counted.
 
-use hcas_conflict_detector::ConflictStatus;
+use hcas_core::conflict::ConflictStatus;
 use hcas_core::intent::Intent;
 use hcas_core::regions::Region;
 use hcas_core::{Layer, LayerCommand, ObjectKind, UavState};
@@ -260,7 +260,7 @@ mod tests {
 
     #[test]
     fn inner_conflicts_go_to_the_reactive_layer_first_whatever_the_threat() {
-        use hcas_conflict_detector::Conflict;
+        use hcas_core::conflict::Conflict;
         let conflict = |kind| Conflict {
             object_id: 1,
             kind,

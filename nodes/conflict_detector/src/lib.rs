@@ -79,8 +79,8 @@
 //! tracking-error margin) of the obstacle's surface. That is what the path planner
 //! replans around, long before the obstacle is close.
 
-pub mod geometry;
-
+use hcas_core::conflict::{Conflict, ConflictStatus};
+use hcas_core::geometry;
 use hcas_core::intent::Intent;
 use hcas_core::params::{ParamError, ParamSet};
 use hcas_core::path::ClosedPath;
@@ -162,39 +162,6 @@ impl DetectorParams {
             neighbour_release_margin_m: p
                 .non_negative("conflict_detector.neighbour_release_margin_m", "m")?,
         })
-    }
-}
-
-/// One detected conflict.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Conflict {
-    pub object_id: u32,
-    pub kind: ObjectKind,
-    pub region: Region,
-    /// Current surface distance \[m\].
-    pub distance_m: f64,
-    /// Minimum predicted surface distance within τ_w \[m\] (for a path-blocking static
-    /// obstacle: the distance from the reference path).
-    pub predicted_min_distance_m: f64,
-    /// Time from now to that minimum \[s\].
-    pub time_to_min_s: f64,
-    /// Whether this conflict is a static obstacle blocking the reference path.
-    pub blocks_path: bool,
-}
-
-/// The detector's answer at one step (the `ConflictStatus` message).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct ConflictStatus {
-    pub outer: bool,
-    pub middle: bool,
-    pub inner: bool,
-    /// Sorted by time to minimum distance, most imminent first.
-    pub conflicts: Vec<Conflict>,
-}
-
-impl ConflictStatus {
-    pub fn any(&self) -> bool {
-        self.outer || self.middle || self.inner
     }
 }
 

@@ -9,6 +9,8 @@
 
 pub mod angle;
 pub mod command;
+pub mod conflict;
+pub mod geometry;
 pub mod intent;
 pub mod kinematics;
 pub mod metrics;
@@ -16,6 +18,7 @@ pub mod object;
 pub mod params;
 pub mod path;
 pub mod perception;
+pub mod plos;
 pub mod regions;
 pub mod scenario;
 

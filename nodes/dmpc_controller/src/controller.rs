@@ -10,9 +10,9 @@ use hcas_core::angle::wrap_angle;
 use hcas_core::intent::Intent;
 use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::path::ClosedPath;
+use hcas_core::plos::{self, PlosParams};
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
-use hcas_path_planner::plos::{self, PlosParams};
 use nalgebra::{Rotation2, Vector2};
 
 use crate::params::DmpcParams;

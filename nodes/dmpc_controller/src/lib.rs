@@ -33,7 +33,7 @@
 //! its last input repeated — when that plan exists, was made at k − 1 and its
 //! first input is the one applied (`applied_input_rad_s`); otherwise (first step
 //! of an engagement, another layer flew the last step, the last step was invalid)
-//! the PLOS tracking roll-out of [`hcas_path_planner::plos::track`].
+//! the PLOS tracking roll-out of [`hcas_core::plos::track`].
 //!
 //! # Cost
 //! With e_j = x̄_j + δx_j − r_j (heading component wrapped):

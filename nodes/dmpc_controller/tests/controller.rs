@@ -357,7 +357,7 @@ fn over_budget_or_non_finite_is_invalid_but_still_finite() {
     );
     assert_sane(&out, &setup);
     // The plan is then the warm start: PLOS tracking.
-    let track = hcas_path_planner::plos::track(&start, &line, &setup.plos, &v);
+    let track = hcas_core::plos::track(&start, &line, &setup.plos, &v);
     assert_eq!(out.heading_rate_rad_s, track.heading_rate_rad_s);
 
     let setup = Setup::paper();

@@ -12,9 +12,9 @@ use std::path::Path;
 use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::params::{ParamFile, ParamSet};
 use hcas_core::path::ClosedPath;
+use hcas_core::plos::{self, PlosParams};
 use hcas_core::regions::RegionParams;
 use hcas_core::{ObjectKind, ObjectSnapshot};
-use hcas_path_planner::plos::{self, PlosParams};
 use hcas_path_planner::{Detour, Outcome, PathPlanner, PlannerParams};
 use nalgebra::{Point2, Vector2};
 

@@ -58,8 +58,8 @@
 //!
 //! Its answer is `valid = false` when there is no inner threat (nothing to do).
 
-use hcas_conflict_detector::geometry::min_distance;
-use hcas_conflict_detector::{Conflict, ConflictStatus};
+use hcas_core::conflict::{Conflict, ConflictStatus};
+use hcas_core::geometry::min_distance;
 use hcas_core::intent::Intent;
 use hcas_core::params::{ParamError, ParamSet};
 use hcas_core::regions::{Region, RegionParams};

@@ -6,7 +6,7 @@
 //! Message → layer conversions validate what the layers cannot take (unknown codes,
 //! NaN positions, paths too short) and say which topic field was wrong.
 
-use hcas_conflict_detector::{Conflict, ConflictStatus};
+use hcas_core::conflict::{Conflict, ConflictStatus};
 use hcas_core::intent::Intent;
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::Region;

@@ -8,10 +8,10 @@ use hcas_conflict_detector::DetectorParams;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::params::{ParamError, ParamErrorKind, ParamFile, ParamSet, ParamValue};
 use hcas_core::perception::PerceptionParams;
+use hcas_core::plos::PlosParams;
 use hcas_core::regions::RegionParams;
 use hcas_dmpc_controller::DmpcParams;
 use hcas_path_planner::replan::PlannerParams;
-use hcas_path_planner::PlosParams;
 use hcas_reactive_guard::ReactiveParams;
 use hcas_sensing_sim::SensingParams;
 

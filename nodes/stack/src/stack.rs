@@ -8,16 +8,17 @@
 //! [`UavStack`]. The inputs of every stage are listed with the topic they come from.
 
 use hcas_arbiter::{arbitrate, Candidates, Decision, Policy};
-use hcas_conflict_detector::{detect, ConflictStatus, DetectorInputs, DetectorParams};
+use hcas_conflict_detector::{detect, DetectorInputs, DetectorParams};
+use hcas_core::conflict::ConflictStatus;
 use hcas_core::intent::Intent;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::path::ClosedPath;
 use hcas_core::perception::{DetectionMemory, PerceptionParams};
+use hcas_core::plos::PlosParams;
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, LayerCommand, ObjectSnapshot, UavState};
 use hcas_dmpc_controller::{DmpcController, DmpcError, DmpcInputs};
 use hcas_path_planner::replan::PathPlanner;
-use hcas_path_planner::PlosParams;
 use hcas_reactive_guard::ReactiveParams;
 
 use crate::fleet_params::UavParams;
@@ -85,8 +86,7 @@ impl PlannerStage {
         } else {
             (0, false)
         };
-        let tracked =
-            hcas_path_planner::plos::track(state, self.reference(), &self.plos, &self.vehicle);
+        let tracked = hcas_core::plos::track(state, self.reference(), &self.plos, &self.vehicle);
         PlannerOutput {
             revision,
             replanned,

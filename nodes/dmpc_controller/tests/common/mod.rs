@@ -8,10 +8,10 @@ use hcas_core::intent::Intent;
 use hcas_core::kinematics::{UavState, VehicleParams};
 use hcas_core::params::{ParamFile, ParamSet};
 use hcas_core::path::ClosedPath;
+use hcas_core::plos::{self, PlosParams};
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectSnapshot};
 use hcas_dmpc_controller::{DmpcController, DmpcInputs, DmpcOutput, DmpcParams};
-use hcas_path_planner::plos::{self, PlosParams};
 use nalgebra::{Point2, Vector2};
 
 /// Everything `params/paper.yaml` gives the layer.

@@ -27,9 +27,9 @@
 
 use std::f64::consts::FRAC_PI_4;
 
-use hcas_core::kinematics::{UavState, VehicleParams};
-use hcas_core::params::{ParamError, ParamSet};
-use hcas_core::path::ClosedPath;
+use crate::kinematics::{UavState, VehicleParams};
+use crate::params::{ParamError, ParamSet};
+use crate::path::ClosedPath;
 
 /// PLOS gains (parameters `plos.*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,7 +82,7 @@ pub fn heading_rate(
     let proj = path.project(&state.position());
     let target = path.point_at(proj.s_m + gains.lookahead_m);
     let los = (target.y - state.y).atan2(target.x - state.x);
-    let error = hcas_core::angle::wrap_angle(los - state.heading);
+    let error = crate::angle::wrap_angle(los - state.heading);
     let pull_bound = gains.heading_gain_per_s * FRAC_PI_4;
     let pull =
         (gains.cross_track_gain_rad_per_m_s * proj.cross_track_m).clamp(-pull_bound, pull_bound);
