@@ -1,0 +1,192 @@
+//! Reading a finished bag through its summary, chunk and message indexes, the way
+//! Foxglove's indexed reader does.
+
+use std::path::{Path, PathBuf};
+
+use mcap::sans_io::indexed_reader::{
+    IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
+};
+use mcap::{McapError, Summary, MAGIC};
+
+use super::{
+    check_header, index, malformed, read_file, Bag, BagMessage, ChannelInfo, Source, RECORD_LIMIT,
+};
+use crate::error::{BagError, Result};
+
+impl Bag {
+    /// Opens a finished bag: MCAP magic, header with profile `ros2`, footer, summary with
+    /// schemas, channels, statistics, chunk and metadata indexes. A file without summary
+    /// or footer is [`BagError::Unfinished`] (read it with [`Bag::recover`]).
+    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        let bytes = read_file(&path)?;
+        Self::open_bytes(path, bytes)
+    }
+
+    /// [`Bag::open`] on a bag already in memory; `path` is the name errors give.
+    pub fn open_bytes(path: impl Into<PathBuf>, bytes: Vec<u8>) -> Result<Self> {
+        let path = path.into();
+        let library = check_header(&path, &bytes)?;
+        if bytes.len() < 2 * MAGIC.len() + 29 || !bytes.ends_with(MAGIC) {
+            return Err(BagError::Unfinished {
+                path,
+                detail: "no footer and end magic".into(),
+            });
+        }
+        let summary = match Summary::read(&bytes) {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                return Err(BagError::Unfinished {
+                    path,
+                    detail: "the footer points to no summary section".into(),
+                })
+            }
+            Err(source) => {
+                return Err(BagError::Mcap {
+                    path,
+                    context: "reading the summary and footer".into(),
+                    source,
+                })
+            }
+        };
+        let len = bytes.len() as u64;
+        for c in &summary.chunk_indexes {
+            if c.chunk_start_offset
+                .checked_add(c.chunk_length)
+                .is_none_or(|end| end > len)
+            {
+                return Err(malformed(
+                    &path,
+                    format!(
+                        "a chunk index points to bytes {}+{} past the end of the {len}-byte file",
+                        c.chunk_start_offset, c.chunk_length
+                    ),
+                ));
+            }
+        }
+        let mut metadata = Vec::new();
+        for m in &summary.metadata_indexes {
+            if m.offset.checked_add(m.length).is_none_or(|end| end > len) {
+                return Err(malformed(
+                    &path,
+                    format!(
+                        "the index of metadata record {:?} points past the end of the file",
+                        m.name
+                    ),
+                ));
+            }
+            let record = mcap::read::metadata(&bytes, m).map_err(|source| BagError::Mcap {
+                path: path.clone(),
+                context: format!("reading metadata record {:?}", m.name),
+                source,
+            })?;
+            metadata.push((record.name, record.metadata));
+        }
+        let counts = summary
+            .stats
+            .as_ref()
+            .map(|s| s.channel_message_counts.clone())
+            .unwrap_or_default();
+        let mut channels: Vec<ChannelInfo> = summary
+            .channels
+            .values()
+            .map(|c| {
+                ChannelInfo::new(
+                    c.id,
+                    c.topic.clone(),
+                    c.schema
+                        .as_ref()
+                        .map(|s| (s.name.as_str(), s.encoding.as_str(), &s.data[..])),
+                    c.message_encoding.clone(),
+                    c.metadata.clone(),
+                    counts.get(&c.id).copied().unwrap_or(0),
+                )
+            })
+            .collect();
+        let by_id = index(&mut channels);
+        Ok(Self {
+            path,
+            bytes,
+            library,
+            channels,
+            by_id,
+            metadata,
+            source: Source::Indexed(Box::new(summary)),
+            recovery: None,
+        })
+    }
+
+    /// A reader of the messages (of `topics` only, when given) in log-time order.
+    pub(super) fn indexed_reader(
+        &self,
+        summary: &Summary,
+        topics: Option<&[&str]>,
+    ) -> Result<IndexedReader> {
+        let mut options = IndexedReaderOptions::new().with_order(ReadOrder::LogTime);
+        options.record_length_limit = Some(RECORD_LIMIT);
+        if let Some(list) = topics {
+            options = options.include_topics(list.iter().map(|t| t.to_string()));
+        }
+        let reader =
+            IndexedReader::new_with_options(summary, options).map_err(|source| BagError::Mcap {
+                path: self.path.clone(),
+                context: "reading the chunk indexes".into(),
+                source,
+            })?;
+        Ok(reader)
+    }
+}
+
+pub(super) fn next<'a>(bag: &'a Bag, reader: &mut IndexedReader) -> Option<Result<BagMessage<'a>>> {
+    next_indexed_inner(bag, reader).transpose()
+}
+
+fn next_indexed_inner<'a>(
+    bag: &'a Bag,
+    reader: &mut IndexedReader,
+) -> Result<Option<BagMessage<'a>>> {
+    let mcap_err = |context: &str, source: McapError| BagError::Mcap {
+        path: bag.path.clone(),
+        context: context.to_string(),
+        source,
+    };
+    loop {
+        let request = match reader.next_event() {
+            None => return Ok(None),
+            Some(Err(e)) => return Err(mcap_err("reading a chunk", e)),
+            Some(Ok(IndexedReadEvent::ReadChunkRequest { offset, length })) => (offset, length),
+            Some(Ok(IndexedReadEvent::Message { header, data })) => {
+                let Some(&i) = bag.by_id.get(&header.channel_id) else {
+                    return Err(malformed(
+                        &bag.path,
+                        format!(
+                            "a message refers to channel {}, which the summary does not list",
+                            header.channel_id
+                        ),
+                    ));
+                };
+                return Ok(Some(BagMessage {
+                    channel: &bag.channels[i],
+                    sequence: header.sequence,
+                    log_time_ns: header.log_time,
+                    publish_time_ns: header.publish_time,
+                    data: data.to_vec(),
+                }));
+            }
+        };
+        let (offset, length) = request;
+        let start = usize::try_from(offset).unwrap_or(usize::MAX);
+        let Some(slice) = start
+            .checked_add(length)
+            .and_then(|end| bag.bytes.get(start..end))
+        else {
+            return Err(malformed(
+                &bag.path,
+                format!("a chunk index points to bytes {offset}+{length} outside the file"),
+            ));
+        };
+        reader
+            .insert_chunk_record_data(offset, slice)
+            .map_err(|e| mcap_err("decompressing a chunk", e))?;
+    }
+}
