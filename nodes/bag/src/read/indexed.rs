@@ -9,7 +9,8 @@ use mcap::sans_io::indexed_reader::{
 use mcap::{McapError, Summary, MAGIC};
 
 use super::{
-    check_header, index, malformed, read_file, Bag, BagMessage, ChannelInfo, Source, RECORD_LIMIT,
+    check_header, index, malformed, read_file, Bag, BagMessage, ChannelInfo, Metadata, Source,
+    RECORD_LIMIT,
 };
 use crate::error::{BagError, Result};
 
@@ -27,82 +28,10 @@ impl Bag {
     pub fn open_bytes(path: impl Into<PathBuf>, bytes: Vec<u8>) -> Result<Self> {
         let path = path.into();
         let library = check_header(&path, &bytes)?;
-        if bytes.len() < 2 * MAGIC.len() + 29 || !bytes.ends_with(MAGIC) {
-            return Err(BagError::Unfinished {
-                path,
-                detail: "no footer and end magic".into(),
-            });
-        }
-        let summary = match Summary::read(&bytes) {
-            Ok(Some(s)) => s,
-            Ok(None) => {
-                return Err(BagError::Unfinished {
-                    path,
-                    detail: "the footer points to no summary section".into(),
-                })
-            }
-            Err(source) => {
-                return Err(BagError::Mcap {
-                    path,
-                    context: "reading the summary and footer".into(),
-                    source,
-                })
-            }
-        };
-        let len = bytes.len() as u64;
-        for c in &summary.chunk_indexes {
-            if c.chunk_start_offset
-                .checked_add(c.chunk_length)
-                .is_none_or(|end| end > len)
-            {
-                return Err(malformed(
-                    &path,
-                    format!(
-                        "a chunk index points to bytes {}+{} past the end of the {len}-byte file",
-                        c.chunk_start_offset, c.chunk_length
-                    ),
-                ));
-            }
-        }
-        let mut metadata = Vec::new();
-        for m in &summary.metadata_indexes {
-            if m.offset.checked_add(m.length).is_none_or(|end| end > len) {
-                return Err(malformed(
-                    &path,
-                    format!(
-                        "the index of metadata record {:?} points past the end of the file",
-                        m.name
-                    ),
-                ));
-            }
-            let record = mcap::read::metadata(&bytes, m).map_err(|source| BagError::Mcap {
-                path: path.clone(),
-                context: format!("reading metadata record {:?}", m.name),
-                source,
-            })?;
-            metadata.push((record.name, record.metadata));
-        }
-        let counts = summary
-            .stats
-            .as_ref()
-            .map(|s| s.channel_message_counts.clone())
-            .unwrap_or_default();
-        let mut channels: Vec<ChannelInfo> = summary
-            .channels
-            .values()
-            .map(|c| {
-                ChannelInfo::new(
-                    c.id,
-                    c.topic.clone(),
-                    c.schema
-                        .as_ref()
-                        .map(|s| (s.name.as_str(), s.encoding.as_str(), &s.data[..])),
-                    c.message_encoding.clone(),
-                    c.metadata.clone(),
-                    counts.get(&c.id).copied().unwrap_or(0),
-                )
-            })
-            .collect();
+        let summary = read_summary(&path, &bytes)?;
+        check_chunk_indexes(&path, bytes.len() as u64, &summary)?;
+        let metadata = metadata_records(&path, &bytes, &summary)?;
+        let mut channels = channels_of(&summary);
         let by_id = index(&mut channels);
         Ok(Self {
             path,
@@ -135,6 +64,96 @@ impl Bag {
             })?;
         Ok(reader)
     }
+}
+
+/// The summary section of a finished bag (after its footer and end magic).
+fn read_summary(path: &Path, bytes: &[u8]) -> Result<Summary> {
+    if bytes.len() < 2 * MAGIC.len() + 29 || !bytes.ends_with(MAGIC) {
+        return Err(BagError::Unfinished {
+            path: path.to_path_buf(),
+            detail: "no footer and end magic".into(),
+        });
+    }
+    match Summary::read(bytes) {
+        Ok(Some(s)) => Ok(s),
+        Ok(None) => Err(BagError::Unfinished {
+            path: path.to_path_buf(),
+            detail: "the footer points to no summary section".into(),
+        }),
+        Err(source) => Err(BagError::Mcap {
+            path: path.to_path_buf(),
+            context: "reading the summary and footer".into(),
+            source,
+        }),
+    }
+}
+
+/// Checks that every chunk index points inside the `len`-byte file.
+fn check_chunk_indexes(path: &Path, len: u64, summary: &Summary) -> Result<()> {
+    for c in &summary.chunk_indexes {
+        if c.chunk_start_offset
+            .checked_add(c.chunk_length)
+            .is_none_or(|end| end > len)
+        {
+            return Err(malformed(
+                path,
+                format!(
+                    "a chunk index points to bytes {}+{} past the end of the {len}-byte file",
+                    c.chunk_start_offset, c.chunk_length
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every metadata record the summary indexes, (name, key/value map), in index order.
+fn metadata_records(path: &Path, bytes: &[u8], summary: &Summary) -> Result<Vec<Metadata>> {
+    let len = bytes.len() as u64;
+    let mut metadata = Vec::new();
+    for m in &summary.metadata_indexes {
+        if m.offset.checked_add(m.length).is_none_or(|end| end > len) {
+            return Err(malformed(
+                path,
+                format!(
+                    "the index of metadata record {:?} points past the end of the file",
+                    m.name
+                ),
+            ));
+        }
+        let record = mcap::read::metadata(bytes, m).map_err(|source| BagError::Mcap {
+            path: path.to_path_buf(),
+            context: format!("reading metadata record {:?}", m.name),
+            source,
+        })?;
+        metadata.push((record.name, record.metadata));
+    }
+    Ok(metadata)
+}
+
+/// The summary's channels, with their message counts from its statistics.
+fn channels_of(summary: &Summary) -> Vec<ChannelInfo> {
+    let counts = summary
+        .stats
+        .as_ref()
+        .map(|s| s.channel_message_counts.clone())
+        .unwrap_or_default();
+    summary
+        .channels
+        .values()
+        .map(|c| {
+            ChannelInfo::new(
+                c.id,
+                c.topic.clone(),
+                c.schema
+                    .as_ref()
+                    .map(|s| (s.name.as_str(), s.encoding.as_str(), &s.data[..])),
+                c.message_encoding.clone(),
+                c.metadata.clone(),
+                counts.get(&c.id).copied().unwrap_or(0),
+            )
+        })
+        .collect()
 }
 
 pub(super) fn next<'a>(bag: &'a Bag, reader: &mut IndexedReader) -> Option<Result<BagMessage<'a>>> {

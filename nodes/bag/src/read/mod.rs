@@ -90,6 +90,9 @@ impl ChannelInfo {
     }
 }
 
+/// A metadata record: its name and key/value map.
+type Metadata = (String, BTreeMap<String, String>);
+
 /// Sorts `channels` by topic (then id) and returns the index of each id.
 fn index(channels: &mut [ChannelInfo]) -> BTreeMap<u16, usize> {
     channels.sort_by(|a, b| (&a.topic, a.id).cmp(&(&b.topic, b.id)));
@@ -144,7 +147,7 @@ pub struct Bag {
     library: String,
     channels: Vec<ChannelInfo>,
     by_id: BTreeMap<u16, usize>,
-    metadata: Vec<(String, BTreeMap<String, String>)>,
+    metadata: Vec<Metadata>,
     source: Source,
     recovery: Option<Recovery>,
 }
