@@ -148,22 +148,10 @@ fn status(conflicts: Vec<Conflict>) -> ConflictStatus {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use hcas_core::kinematics::VehicleParams;
+    pub(crate) use hcas_test_support::{line, REGIONS, VEHICLE};
     use nalgebra::{Point2, Vector2};
     use std::f64::consts::PI;
 
-    pub(crate) const VEHICLE: VehicleParams = VehicleParams {
-        speed_m_s: 19.0,
-        max_heading_rate_rad_s: 0.6,
-        period_s: 0.1,
-    };
-    pub(crate) const REGIONS: RegionParams = RegionParams {
-        radius_safe_m: 30.0,
-        radius_inner_m: 55.0,
-        radius_middle_m: 70.0,
-        radius_outer_m: 80.0,
-        radius_detect_m: 100.0,
-    };
     pub(crate) const PARAMS: DetectorParams = DetectorParams {
         inner_radius_m: 55.0,
         neighbour_inner_radius_m: 55.0,
@@ -177,17 +165,6 @@ pub(crate) mod tests {
         release_margin_m: 0.0,
         neighbour_release_margin_m: 0.0,
     };
-
-    /// A long loop whose bottom edge is the x axis, flown eastwards.
-    pub(crate) fn line() -> ClosedPath {
-        let v = [
-            [-5000.0, 0.0],
-            [5000.0, 0.0],
-            [5000.0, 2000.0],
-            [-5000.0, 2000.0],
-        ];
-        ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap()
-    }
 
     pub(crate) fn straight(start: UavState, steps: usize) -> Vec<UavState> {
         VEHICLE.rollout(&start, &vec![0.0; steps])

@@ -120,18 +120,19 @@ impl VehicleParams {
     }
 }
 
+/// The unit tests, with the UAV that this crate's other unit tests fly too (other
+/// crates' tests take `hcas_test_support::VEHICLE`, which this crate's cannot use).
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    fn paper() -> VehicleParams {
-        VehicleParams {
-            speed_m_s: 19.0,
-            max_heading_rate_rad_s: 0.6,
-            period_s: 0.1,
-        }
-    }
+    /// The paper's UAV: 19 m/s, ω_max = 0.6 rad/s, T = 0.1 s.
+    pub(crate) const VEHICLE: VehicleParams = VehicleParams {
+        speed_m_s: 19.0,
+        max_heading_rate_rad_s: 0.6,
+        period_s: 0.1,
+    };
 
     /// Circumcentre of three points.
     fn circumcentre(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> Point2<f64> {
@@ -147,7 +148,7 @@ mod tests {
 
     #[test]
     fn constant_input_stays_on_the_circle_of_radius_v_over_u() {
-        let v = paper();
+        let v = VEHICLE;
         for &u in &[0.6, 0.3, -0.45, 0.05] {
             let start = UavState::new(10.0, -5.0, 0.3);
             let states = v.rollout(&start, &vec![u; 2000]);
@@ -179,14 +180,14 @@ mod tests {
 
     #[test]
     fn heading_is_wrapped() {
-        let v = paper();
+        let v = VEHICLE;
         let states = v.rollout(&UavState::new(0.0, 0.0, 3.1), &vec![0.6; 400]);
         assert!(states.iter().all(|s| s.heading > -PI && s.heading <= PI));
     }
 
     #[test]
     fn input_is_saturated() {
-        let v = paper();
+        let v = VEHICLE;
         let s = UavState::new(0.0, 0.0, 0.0);
         assert_eq!(v.step(&s, 5.0), v.step(&s, 0.6));
         assert_eq!(v.step(&s, -5.0), v.step(&s, -0.6));
@@ -197,7 +198,7 @@ mod tests {
 
     #[test]
     fn straight_flight_covers_v_t() {
-        let v = paper();
+        let v = VEHICLE;
         let s = v.step(&UavState::new(1.0, 2.0, PI / 2.0), 0.0);
         assert!((s.x - 1.0).abs() < 1e-12 && (s.y - 3.9).abs() < 1e-12);
     }

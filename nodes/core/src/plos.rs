@@ -119,11 +119,7 @@ mod tests {
     use nalgebra::Point2;
     use std::f64::consts::PI;
 
-    const VEHICLE: VehicleParams = VehicleParams {
-        speed_m_s: 19.0,
-        max_heading_rate_rad_s: 0.6,
-        period_s: 0.1,
-    };
+    use crate::kinematics::tests::VEHICLE;
     const GAINS: PlosParams = PlosParams {
         lookahead_m: 38.0,
         heading_gain_per_s: 1.0,

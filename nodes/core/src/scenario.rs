@@ -454,11 +454,7 @@ impl Motion {
 mod tests {
     use super::*;
 
-    const VEHICLE: VehicleParams = VehicleParams {
-        speed_m_s: 19.0,
-        max_heading_rate_rad_s: 0.6,
-        period_s: 0.1,
-    };
+    use crate::kinematics::tests::VEHICLE;
 
     const GOOD: &str = r#"
 name: t

@@ -26,6 +26,7 @@ use hcas_core::plos::{self, PlosParams};
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
 use hcas_dmpc_controller::{DmpcController, DmpcInputs, DmpcParams, RecordedQp};
+use hcas_test_support::straight_path;
 use nalgebra::{Point2, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -94,18 +95,6 @@ struct Samples {
     min_obstacle_distance_m: f64,
     /// Episodes in which some distance fell to R_s or below.
     violated_episodes: usize,
-}
-
-fn straight_path(through: Point2<f64>, heading: f64, spacing_m: f64) -> ClosedPath {
-    let d = Vector2::new(heading.cos(), heading.sin());
-    let right = Vector2::new(d.y, -d.x);
-    let v = [
-        through - d * 3000.0,
-        through + d * 3000.0,
-        through + d * 3000.0 + right * 600.0,
-        through - d * 3000.0 + right * 600.0,
-    ];
-    ClosedPath::from_polygon(&v, spacing_m).unwrap()
 }
 
 struct Setup {

@@ -45,11 +45,7 @@ mod tests {
     use super::*;
     use hcas_core::angle::wrap_angle;
 
-    const VEHICLE: VehicleParams = VehicleParams {
-        speed_m_s: 19.0,
-        max_heading_rate_rad_s: 0.6,
-        period_s: 0.1,
-    };
+    use hcas_test_support::VEHICLE;
 
     fn diff(a: &UavState, b: &UavState) -> Vector3<f64> {
         Vector3::new(a.x - b.x, a.y - b.y, wrap_angle(a.heading - b.heading))

@@ -6,8 +6,9 @@ mod common;
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use common::{fly, straight_path, Agent, Flight, Setup};
+use common::{fly, Agent, Flight, Setup};
 use hcas_core::kinematics::UavState;
+use hcas_test_support::straight_path;
 use nalgebra::Point2;
 
 const SUBSTEPS: usize = 10;

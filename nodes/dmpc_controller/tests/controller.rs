@@ -6,13 +6,14 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use common::{circle_path, straight_path, Setup};
+use common::{circle_path, Setup};
 use hcas_core::angle::wrap_angle;
 use hcas_core::intent::Intent;
 use hcas_core::kinematics::UavState;
 use hcas_core::path::ClosedPath;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot};
 use hcas_dmpc_controller::{reference_trajectory, DmpcInputs, DmpcOutput, SolveStatus};
+use hcas_test_support::straight_path;
 use nalgebra::{Point2, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;

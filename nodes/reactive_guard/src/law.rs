@@ -33,7 +33,8 @@ pub fn law(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::tests::{PARAMS, VEHICLE};
+    use crate::params::tests::PARAMS;
+    use hcas_test_support::VEHICLE;
     use std::f64::consts::PI;
 
     fn u(own: UavState, p: Point2<f64>, v: Vector2<f64>, params: &ReactiveParams) -> f64 {

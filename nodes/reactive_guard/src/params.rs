@@ -34,27 +34,13 @@ impl ReactiveParams {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use hcas_core::regions::RegionParams;
-    use hcas_core::VehicleParams;
     use std::f64::consts::FRAC_PI_4;
 
-    pub(crate) const VEHICLE: VehicleParams = VehicleParams {
-        speed_m_s: 19.0,
-        max_heading_rate_rad_s: 0.6,
-        period_s: 0.1,
-    };
     pub(crate) const PARAMS: ReactiveParams = ReactiveParams {
         gain_per_s: 0.6 / FRAC_PI_4,
         head_on_tolerance_rad: 0.02,
         lookahead_s: 3.0,
         hold_step_s: 0.5,
         safe_margin_m: 10.0,
-    };
-    pub(crate) const REGIONS: RegionParams = RegionParams {
-        radius_safe_m: 30.0,
-        radius_inner_m: 55.0,
-        radius_middle_m: 70.0,
-        radius_outer_m: 80.0,
-        radius_detect_m: 100.0,
     };
 }

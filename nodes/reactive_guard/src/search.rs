@@ -159,7 +159,8 @@ pub fn command(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::tests::{PARAMS, REGIONS, VEHICLE};
+    use crate::params::tests::PARAMS;
+    use hcas_test_support::{building, intent_of, REGIONS, VEHICLE};
     use std::f64::consts::PI;
 
     use nalgebra::Vector2;
@@ -196,16 +197,6 @@ mod tests {
         }
     }
 
-    fn obstacle(id: u32, x: f64, y: f64, r: f64) -> ObjectSnapshot {
-        ObjectSnapshot {
-            id,
-            kind: ObjectKind::Static,
-            position: Point2::new(x, y),
-            velocity: Vector2::zeros(),
-            radius_m: r,
-        }
-    }
-
     #[test]
     fn nothing_to_do_is_not_valid() {
         let c = react(
@@ -222,7 +213,7 @@ mod tests {
         // Primary: a building dead ahead (law: turn right). A second building sits
         // ahead-right, so turning right leads into it: the rule turns left instead.
         let own = UavState::new(0.0, 0.0, 0.0);
-        let detections = [obstacle(1, 50.0, 0.0, 5.0), obstacle(2, 45.0, -40.0, 10.0)];
+        let detections = [building(1, 50.0, 0.0, 5.0), building(2, 45.0, -40.0, 10.0)];
         let status = ConflictStatus {
             inner: true,
             conflicts: vec![
@@ -248,7 +239,7 @@ mod tests {
         // The same geometry, but the building ahead-right is not (yet) a conflict:
         // it is sensed, so the manoeuvre still may not turn into it.
         let own = UavState::new(0.0, 0.0, 0.0);
-        let detections = [obstacle(1, 50.0, 0.0, 5.0), obstacle(2, 45.0, -40.0, 10.0)];
+        let detections = [building(1, 50.0, 0.0, 5.0), building(2, 45.0, -40.0, 10.0)];
         let status = ConflictStatus {
             inner: true,
             conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
@@ -272,7 +263,7 @@ mod tests {
         // (mirror images), so the side the UAV already turned to wins, whichever
         // it was, and its plan still keeps clear of R_s.
         let own = UavState::new(0.0, 0.0, 0.0);
-        let detections = [obstacle(1, 60.0, 0.0, 5.0)];
+        let detections = [building(1, 60.0, 0.0, 5.0)];
         let status = ConflictStatus {
             inner: true,
             conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
@@ -306,27 +297,6 @@ mod tests {
         assert!(closest(&left) > 30.0, "{}", closest(&left));
         for c in [&left, &right] {
             assert!(c.controls.iter().all(|u| u.abs() <= 0.6 && u.is_finite()));
-        }
-    }
-
-    /// The intent UAV `id` sends at step k from `state`, flying `controls` (of
-    /// `layer`).
-    fn intent_of(
-        id: u32,
-        k: u64,
-        layer: hcas_core::Layer,
-        state: UavState,
-        controls: Vec<f64>,
-    ) -> Intent {
-        Intent {
-            uav_id: id,
-            step: k,
-            layer,
-            dt_s: VEHICLE.period_s,
-            speed_m_s: VEHICLE.speed_m_s,
-            state,
-            predicted: VEHICLE.rollout(&state, &controls),
-            controls,
         }
     }
 
@@ -527,7 +497,7 @@ mod tests {
             &UavState::new(0.0, 0.0, 0.0),
             None,
             &status,
-            &[obstacle(1, 65.0, 0.0, 2.0)],
+            &[building(1, 65.0, 0.0, 2.0)],
         );
         assert!(!c.valid);
         assert_eq!(c.predicted.len(), 30);

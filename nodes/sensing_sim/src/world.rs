@@ -212,11 +212,7 @@ fn reflect(a: &Arena, mut p: Point2<f64>, mut v: Vector2<f64>) -> (Point2<f64>, 
 mod tests {
     use super::*;
 
-    const VEHICLE: VehicleParams = VehicleParams {
-        speed_m_s: 19.0,
-        max_heading_rate_rad_s: 0.6,
-        period_s: 0.1,
-    };
+    use hcas_test_support::VEHICLE;
 
     fn scenario(min_sep: f64) -> Scenario {
         let text = format!(

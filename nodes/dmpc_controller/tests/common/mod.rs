@@ -12,7 +12,7 @@ use hcas_core::plos::{self, PlosParams};
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectSnapshot};
 use hcas_dmpc_controller::{DmpcController, DmpcInputs, DmpcOutput, DmpcParams};
-use nalgebra::{Point2, Vector2};
+use nalgebra::Point2;
 
 /// Everything `params/paper.yaml` gives the layer.
 #[derive(Debug, Clone, Copy)]
@@ -45,20 +45,6 @@ impl Setup {
     pub fn controller(&self) -> DmpcController {
         DmpcController::new(self.dmpc, self.vehicle, &self.regions, self.plos).unwrap()
     }
-}
-
-/// A closed path whose first edge is the 6 km straight line through `through`
-/// in direction `heading`, the rest of the loop lying to its right.
-pub fn straight_path(through: Point2<f64>, heading: f64, spacing_m: f64) -> ClosedPath {
-    let d = Vector2::new(heading.cos(), heading.sin());
-    let right = Vector2::new(d.y, -d.x);
-    let vertices = [
-        through - d * 3000.0,
-        through + d * 3000.0,
-        through + d * 3000.0 + right * 600.0,
-        through - d * 3000.0 + right * 600.0,
-    ];
-    ClosedPath::from_polygon(&vertices, spacing_m).unwrap()
 }
 
 /// A circle of `radius_m` about the origin, flown counter-clockwise.

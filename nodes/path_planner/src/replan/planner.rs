@@ -272,36 +272,12 @@ impl PathPlanner {
 mod tests {
     use super::*;
     use crate::replan::params::tests::paper;
+    use hcas_test_support::{building, line, object};
     use nalgebra::Vector2;
-
-    /// A 10 km × 2 km loop whose bottom edge, the x axis, is flown eastwards.
-    fn line() -> ClosedPath {
-        let v = [
-            [-5000.0, 0.0],
-            [5000.0, 0.0],
-            [5000.0, 2000.0],
-            [-5000.0, 2000.0],
-        ];
-        ClosedPath::from_polygon(&v.map(|p| Point2::new(p[0], p[1])), 1.9).unwrap()
-    }
 
     fn planner() -> PathPlanner {
         let p = paper();
         PathPlanner::new(line(), p.params, p.vehicle, p.radius_safe_m)
-    }
-
-    fn object(id: u32, kind: ObjectKind, x: f64, y: f64, radius_m: f64) -> ObjectSnapshot {
-        ObjectSnapshot {
-            id,
-            kind,
-            position: Point2::new(x, y),
-            velocity: Vector2::zeros(),
-            radius_m,
-        }
-    }
-
-    fn building(id: u32, x: f64, y: f64, radius_m: f64) -> ObjectSnapshot {
-        object(id, ObjectKind::Static, x, y, radius_m)
     }
 
     /// The admissibility checks, independently of the planner's own.
