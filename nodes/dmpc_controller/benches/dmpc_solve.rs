@@ -320,6 +320,11 @@ fn osqp_solve(problem: &mut Option<osqp::Problem>, qp: &RecordedQp) -> (f64, u32
 fn run(config_n: usize, neighbours: usize, episodes: usize, s: &Setup) -> Samples {
     let mut params = s.dmpc;
     params.horizon_steps = config_n;
+    // A horizon shorter than the warning time (N = 20: 2 s against the paper's 3 s)
+    // warns of conflicts within the horizon only.
+    params.warning_time_s = params
+        .warning_time_s
+        .min(config_n as f64 * s.vehicle.period_s);
     let v = s.vehicle;
     let mut rng = Pcg64::seed_from_u64(1000 + 10 * config_n as u64 + neighbours as u64);
     let mut out = Samples {
