@@ -21,7 +21,8 @@ pub struct TestResult {
 }
 
 /// Runs `tests` seeded tests of `base` (its seed is replaced per test);
-/// `progress(steps_done_total)` may be called from several threads.
+/// `progress(steps_done_total)` may be called from several threads. No test, or
+/// seeds past `u64::MAX`, is an error.
 pub fn run_experiment(
     scenario: &Scenario,
     params: &FleetParams,
@@ -29,11 +30,22 @@ pub fn run_experiment(
     tests: usize,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<TestResult>, RunError> {
+    let first = scenario.spec.seed;
+    if tests == 0 {
+        return Err(RunError::NoTests);
+    }
+    if u64::try_from(tests - 1)
+        .ok()
+        .and_then(|n| first.checked_add(n))
+        .is_none()
+    {
+        return Err(RunError::SeedOverflow { first, tests });
+    }
     let done = AtomicU64::new(0);
     (0..tests)
         .into_par_iter()
         .map(|t| {
-            let seed = scenario.spec.seed + t as u64;
+            let seed = first + t as u64;
             let config = RunConfig {
                 seed,
                 keep_frames: false,

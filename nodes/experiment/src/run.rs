@@ -79,6 +79,10 @@ pub enum RunError {
     },
     #[error(transparent)]
     Dmpc(#[from] hcas_dmpc_controller::DmpcError),
+    #[error("an experiment needs at least one test (tests = 0)")]
+    NoTests,
+    #[error("seeds {first} + {tests} tests overflow the 64-bit seed (the last would be past {max})", max = u64::MAX)]
+    SeedOverflow { first: u64, tests: usize },
 }
 
 /// What the layers did during a run (not ground truth: runtime statistics).

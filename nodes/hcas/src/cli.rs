@@ -69,7 +69,7 @@ pub struct LaunchArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
     /// Seed [default: the scenario's].
     #[arg(long)]
@@ -153,7 +153,7 @@ pub struct RunArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
 }
 
@@ -192,7 +192,7 @@ pub struct ExperimentArgs {
     #[command(flatten)]
     pub run: RunArgs,
     /// Number of tests.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = at_least_one)]
     pub tests: usize,
 }
 
@@ -204,9 +204,9 @@ pub struct CompareArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = at_least_one)]
     pub tests: usize,
     /// The two policies, baseline first.
     #[arg(long, value_parser = parse_policy, num_args = 2, default_values = ["dmpc_only", "hierarchical"])]
@@ -240,6 +240,15 @@ pub fn policy_name(policy: Option<Policy>, inputs: &inputs::Inputs) -> String {
             names.dedup();
             names.join("/")
         }
+    }
+}
+
+/// A count of 1 or more.
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("expected 1 or more".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("expected a whole number ≥ 1 ({e})")),
     }
 }
 

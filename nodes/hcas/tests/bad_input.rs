@@ -179,3 +179,50 @@ fn missing_files_are_named() {
         &["/nonexistent/p.yaml", "cannot read"],
     );
 }
+
+/// Runs `hcas ARGS…`; returns (success, stderr).
+fn hcas(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hcas"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn zero_steps_zero_tests_and_seed_overflow_are_named_errors() {
+    for (args, needle) in [
+        (&["simulate", "--steps", "0"][..], "--steps <STEPS>"),
+        (&["experiment", "--tests", "0"][..], "--tests <TESTS>"),
+        (&["compare", "--tests", "0"][..], "--tests <TESTS>"),
+        (&["compare", "--steps", "0"][..], "--steps <STEPS>"),
+        (
+            &["launch", "--steps", "0", "--no-bag"][..],
+            "--steps <STEPS>",
+        ),
+    ] {
+        let (ok, err) = hcas(args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // The scenario's seed is the first: the last of two tests from u64::MAX wraps.
+    let s = temp(
+        "seed_max.yaml",
+        &paper_scenario().replace("seed: 1\n", "seed: 18446744073709551615\n"),
+    );
+    let (ok, err) = hcas(&[
+        "experiment",
+        "--tests",
+        "2",
+        "--steps",
+        "1",
+        "--scenario",
+        s.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("overflow the 64-bit seed"), "{err}");
+}

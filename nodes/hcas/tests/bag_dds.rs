@@ -1,4 +1,4 @@
-//! `hcas launch` recording, stopped hard and soft (issue 7): a launcher killed with
+//! `hcas launch` recording, stopped hard and soft: a launcher killed with
 //! SIGKILL leaves a bag that `Bag::recover` reads up to its last second, and its
 //! nodes stop by themselves (they get SIGINT when it dies); one stopped
 //! with SIGINT leaves a complete bag. These open DDS participants, so they are

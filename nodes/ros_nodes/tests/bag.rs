@@ -1,4 +1,4 @@
-//! Recording over DDS (issue 7): a lockstep launch's bag gives the launch's metrics,
+//! Recording over DDS: a lockstep launch's bag gives the launch's metrics,
 //! and a replayed bag, re-recorded, gives the same messages. Every test opens DDS
 //! participants, so each is ignored by default and runs inside the private
 //! loopback-only network namespace:

@@ -17,7 +17,7 @@ mod inbox;
 mod spec;
 
 pub use dds::run;
-pub use inbox::{Inbox, Offer, Outputs, StepInputs, Stepping};
+pub use inbox::{Inbox, Offer, Outputs, StepInputs, Stepping, MAX_STEPS_AHEAD};
 pub use spec::{Completion, Depth, Input, InputSpec, NodeSpec, Output, OutputSpec, Realtime, Role};
 
 use std::time::Duration;
