@@ -78,6 +78,17 @@ async fn launch_and_wait(cfg: &LaunchConfig, limit_s: u64) -> RunSummary {
         .unwrap_or_else(|e| panic!("launch: {e:#}"))
 }
 
+/// Waits (at most 300 s) for launch `l` to finish, keeping `step` at the step reached.
+async fn wait_watching(l: launch::Launch, step: &AtomicU64) -> RunSummary {
+    tokio::time::timeout(
+        Duration::from_secs(300),
+        l.wait(|k| step.store(k, Ordering::Relaxed)),
+    )
+    .await
+    .expect("the launch did not finish within 300 s")
+    .unwrap_or_else(|e| panic!("launch: {e:#}"))
+}
+
 /// The DDS run `dds` flew exactly the in-process run `local`: every UAV's layer,
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -103,13 +114,7 @@ async fn a_layer_node_paused_for_5_s_mid_run_changes_nothing() {
         tokio::time::sleep(Duration::from_secs(5)).await;
         unsafe { libc::kill(pid, libc::SIGCONT) };
     });
-    let dds = tokio::time::timeout(
-        Duration::from_secs(300),
-        l.wait(|k| step.store(k, Ordering::Relaxed)),
-    )
-    .await
-    .expect("the launch did not finish within 300 s")
-    .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let dds = wait_watching(l, &step).await;
     pause.await.unwrap();
     let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
     assert_same_run(&dds, &local);
@@ -277,14 +282,11 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
     });
-    let l = launch::start(&cfg).unwrap_or_else(|e| panic!("launch: {e:#}"));
-    let dds = tokio::time::timeout(
-        Duration::from_secs(300),
-        l.wait(|k| step.store(k, Ordering::Relaxed)),
+    let dds = wait_watching(
+        launch::start(&cfg).unwrap_or_else(|e| panic!("launch: {e:#}")),
+        &step,
     )
-    .await
-    .expect("the launch did not finish within 300 s")
-    .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    .await;
     step.store(STEPS, Ordering::Relaxed);
     let sent = hostile.await.unwrap();
     assert!(sent > 0);
