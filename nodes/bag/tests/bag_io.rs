@@ -422,3 +422,31 @@ fn old_data_is_flushed_to_the_file_while_recording() {
     w.finish().unwrap();
     assert_eq!(on_disk(&path), [0, 1, 2]);
 }
+
+/// A flipped bit inside a message of a finished bag is caught by the chunk's CRC when
+/// the bag is opened (it used to decode as another value and give a wrong table).
+#[test]
+fn a_flipped_bit_in_a_message_is_a_crc_error_at_open() {
+    let path = tmp("crc_src.mcap");
+    let bytes = write_bag(
+        &path,
+        BagOptions {
+            zstd: false,
+            ..small_chunks()
+        },
+    );
+    let cdr = hcas_msgs::cdr::to_bytes(&state(100)).unwrap();
+    let at = bytes
+        .windows(cdr.len())
+        .position(|w| w == cdr.as_slice())
+        .expect("the uncompressed bag holds the message's bytes");
+    // The lowest bit of pose.x's last byte: a value still finite and plausible.
+    let mut b = bytes.clone();
+    b[at + cdr.len() - 1 - 8 * 4] ^= 0x01;
+    let flipped = tmp("crc_flipped.mcap");
+    let e = Bag::open_bytes(&flipped, b).unwrap_err();
+    assert_names_file(&e, &flipped);
+    assert!(e.to_string().contains("checking its CRCs"), "{e}");
+    // The untouched bag opens.
+    Bag::open_bytes(&path, bytes).unwrap();
+}

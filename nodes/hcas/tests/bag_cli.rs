@@ -204,6 +204,8 @@ fn bad_bags_are_clear_errors_naming_the_file() {
     let (out, err) = text(&o);
     if o.status.success() {
         assert!(out.contains("recovered"), "{out}");
+        // Where and why the scan stopped (the cut-off chunk).
+        assert!(out.contains("recovery stopped at "), "{out}");
     } else {
         assert!(
             err.contains(cut.to_str().unwrap()) && !err.contains("panicked"),

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use mcap::sans_io::indexed_reader::{
     IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
 };
+use mcap::sans_io::{LinearReader, LinearReaderOptions};
 use mcap::{McapError, Summary, MAGIC};
 
 use super::{
@@ -30,6 +31,7 @@ impl Bag {
         let library = check_header(&path, &bytes)?;
         let summary = read_summary(&path, &bytes)?;
         check_chunk_indexes(&path, bytes.len() as u64, &summary)?;
+        check_crcs(&path, &bytes)?;
         let metadata = metadata_records(&path, &bytes, &summary)?;
         let mut channels = channels_of(&summary);
         let by_id = index(&mut channels);
@@ -64,6 +66,25 @@ impl Bag {
             })?;
         Ok(reader)
     }
+}
+
+/// Every CRC the file carries, checked once at open: each chunk's (over its
+/// decompressed records), the data section's and the summary section's (those a
+/// writer left 0 are not set). A flipped bit is an error naming the file, not a wrong
+/// table.
+fn check_crcs(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_validate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(RECORD_LIMIT),
+    );
+    super::recover::drive(&mut reader, bytes, |_, _| Ok(true)).map_err(|source| BagError::Mcap {
+        path: path.to_path_buf(),
+        context: "checking its CRCs (the file is corrupted)".into(),
+        source,
+    })
 }
 
 /// The summary section of a finished bag (after its footer and end magic).

@@ -182,7 +182,7 @@ impl Scan {
 
 /// Feeds `input` to a sans-I/O record reader, calling `on_record(opcode, body)` for each
 /// record until it returns `Ok(false)`, the input ends, or an error.
-fn drive(
+pub(super) fn drive(
     reader: &mut RecordReader,
     mut input: &[u8],
     mut on_record: impl FnMut(u8, &[u8]) -> Result<bool, McapError>,

@@ -66,6 +66,9 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
             )
         }
     );
+    if let Some(why) = bag.recovery().and_then(|rec| rec.stopped_by.as_deref()) {
+        println!("recovery stopped at {why}\n");
+    }
     print!("{}", table::run_table(&r.metrics));
     if let Some(out) = plot {
         let f = run_frames(&bag).map_err(|e| anyhow!("{e}"))?;
