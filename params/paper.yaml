@@ -4,7 +4,7 @@
 # The single source of parameter defaults: code never invents one.
 /**:
   ros__parameters:
-    period_s: 0.1                      # T, control and sampling period [s]
+    period_s: 0.1                      # T, control and sampling period [s], in [0.001, 10]
     policy: hierarchical               # hierarchical | dmpc_only (the paper's baseline) | track_only; read by the
                                        # arbiter, and by path_planner and dmpc_controller (which layers exist)
     stepping:                          # how the DDS nodes step (the in-process runner is always lockstep)
@@ -13,7 +13,7 @@
       deadline_s: 0.05                 # realtime: the arbiter publishes cmd this long after state(k), with what answered [s]
       wait_for_recorder: false         # sensing_sim starts once the recorder subscribed /hcas/recording and exits once it answered the end on /hcas/recorded (hcas launch sets it when recording)
     uav:
-      speed_m_s: 19.0                  # V, constant cruise speed [m/s]
+      speed_m_s: 19.0                  # V, constant cruise speed [m/s], in [1, 1000]
       max_heading_rate_rad_s: 0.6      # ω_max, |u| bound [rad/s]
     perception:                        # what the layers act on from the sensor (choice)
       coast_time_s: 1.0                # a missed object is kept this long, coasted at its last velocity [s]
@@ -28,7 +28,7 @@
       lookahead_m: 38.0                # δ = 2V/k₁: zero first-order error on circles [m]
       heading_gain_per_s: 1.0          # k₁ [1/s]
       cross_track_gain_rad_per_m_s: 0.02   # k₂ [rad/(m·s)]
-      prediction_horizon_s: 5.0        # roll-out published with cmd/track (≥ τ_w) [s]
+      prediction_horizon_s: 5.0        # roll-out published with cmd/track (≥ τ_w) [s], at most 600
 
 /**/sensing_sim:
   ros__parameters:
@@ -52,7 +52,7 @@
       stretch_step_m: 40.0             # per attempt: departure this much earlier, rejoin this much later [m]
       standoff_attempts: 3             # standoffs tried per side
       stretch_attempts: 3              # stretches tried per standoff
-      sample_step_m: 0.25              # spline sampling (parameter step) for the checks and the resampled path [m]
+      sample_step_m: 0.25              # spline sampling (parameter step) for the checks and the resampled path [m], in [0.01, 100]
       abandon_distance_m: 40.0         # a detour the UAV is farther than this from is abandoned (another layer took it away) [m]
       retry_interval_s: 1.0            # a failed replan is retried after this (sooner if the blockers change) [s]
 
@@ -91,7 +91,7 @@
       conflict_margin_m: 5.0           # predicted separation ≤ R_s + this is a conflict (Ω_o, Ω_m, tracking) [m]
       plan_margin_m: 1.0               # Ω_i, judged on the plan in force: ≤ R_s + this is a conflict (< the DMPC margin) [m]
       path_margin_m: 5.0               # outer flag: a static obstacle within R_s + this of the path ahead [m]
-      path_check_length_m: 200.0       # path ahead checked for blocking static obstacles [m]
+      path_check_length_m: 200.0       # path ahead checked for blocking static obstacles [m], at most 100000
       early_range_m: 200.0             # moving objects beyond R_o up to this range, predicted to conflict, are Ω_o conflicts (≤ R_o: off) [m]
       resolution_deviation_m: 1.0      # a resolution is in force when the flown plan departs from tracking by more than this [m]
       release_margin_m: 0.0            # hysteresis: with a resolution in force, tracking must clear R_s + conflict margin + this [m]
@@ -102,6 +102,6 @@
     reactive_guard:                    # geometric reactive law, inner layer (choices)
       gain_per_s: 2.0                  # k_ψ: saturates at ω_max unless near tangency (0.76 = ω_max/(π/4) never saturates; measured worse) [1/s]
       head_on_tolerance_rad: 0.1       # |θ| below this is dead ahead: both turn right (0.02 let the two UAVs of a near head-on pair, whose θ differ slightly, turn opposite ways round) [rad]
-      lookahead_s: 5.0                 # candidate manoeuvres are scored against every known object this far ahead [s]
+      lookahead_s: 5.0                 # candidate manoeuvres are scored against every known object this far ahead [s], at most 600
       hold_step_s: 0.5                 # candidates turn at ±ω_max or ±ω_max/2 for multiples of this, then fly straight [s]
       safe_margin_m: 10.0              # a candidate keeping R_s + this from everything is safe; the law's is kept while safe [m]

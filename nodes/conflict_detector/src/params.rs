@@ -70,7 +70,11 @@ impl DetectorParams {
             conflict_margin_m: p.non_negative("conflict_detector.conflict_margin_m", "m")?,
             plan_margin_m: p.non_negative("conflict_detector.plan_margin_m", "m")?,
             path_margin_m: p.non_negative("conflict_detector.path_margin_m", "m")?,
-            path_check_length_m: p.positive("conflict_detector.path_check_length_m", "m")?,
+            path_check_length_m: p.positive_at_most(
+                "conflict_detector.path_check_length_m",
+                "m",
+                100_000.0,
+            )?,
             early_range_m: p.non_negative("conflict_detector.early_range_m", "m")?,
             resolution_deviation_m: p.positive("conflict_detector.resolution_deviation_m", "m")?,
             release_margin_m: p.non_negative("conflict_detector.release_margin_m", "m")?,

@@ -113,9 +113,9 @@ impl VehicleParams {
     /// Reads `uav.speed_m_s`, `uav.max_heading_rate_rad_s` and `period_s`.
     pub fn from_params(p: &crate::params::ParamSet) -> Result<Self, crate::params::ParamError> {
         Ok(Self {
-            speed_m_s: p.positive("uav.speed_m_s", "m/s")?,
+            speed_m_s: p.in_range("uav.speed_m_s", "m/s", 1.0, 1000.0)?,
             max_heading_rate_rad_s: p.positive("uav.max_heading_rate_rad_s", "rad/s")?,
-            period_s: p.positive("period_s", "s")?,
+            period_s: p.in_range("period_s", "s", 0.001, 10.0)?,
         })
     }
 }

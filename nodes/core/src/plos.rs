@@ -51,7 +51,7 @@ impl PlosParams {
             heading_gain_per_s: p.positive("plos.heading_gain_per_s", "1/s")?,
             cross_track_gain_rad_per_m_s: p
                 .non_negative("plos.cross_track_gain_rad_per_m_s", "rad/(m·s)")?,
-            prediction_horizon_s: p.positive("plos.prediction_horizon_s", "s")?,
+            prediction_horizon_s: p.positive_at_most("plos.prediction_horizon_s", "s", 600.0)?,
         })
     }
 

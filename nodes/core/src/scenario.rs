@@ -325,6 +325,10 @@ fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), Invalid> {
     }
 }
 
+/// Most draws per placed object: past it the placement is reported impossible (a
+/// larger count only makes a hopeless placement hang).
+pub const MAX_PLACEMENT_ATTEMPTS: u32 = 1_000_000;
+
 fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
     if s.steps == 0 {
         return Err(("steps".into(), "expected a step count ≥ 1".into()));
@@ -345,8 +349,14 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
         s.placement.min_separation_m,
         "m",
     )?;
-    if s.placement.max_attempts == 0 {
-        return Err(("placement.max_attempts".into(), "expected ≥ 1".into()));
+    if !(1..=MAX_PLACEMENT_ATTEMPTS).contains(&s.placement.max_attempts) {
+        return Err((
+            "placement.max_attempts".into(),
+            format!(
+                "expected 1 to {MAX_PLACEMENT_ATTEMPTS}, found {}",
+                s.placement.max_attempts
+            ),
+        ));
     }
     let mut ids = BTreeSet::new();
     let mut unique = |key: String, id: u32| {

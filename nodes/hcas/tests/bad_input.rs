@@ -82,7 +82,7 @@ fn params_wrong_type() {
             "type.yaml",
             "uav.speed_m_s",
             "string 'fast'",
-            "expected a double > 0",
+            "expected a double in [1, 1000]",
         ],
     );
 }
@@ -95,7 +95,12 @@ fn params_negative_speed() {
     );
     assert_fails(
         &["--params", p.to_str().unwrap()],
-        &["negative.yaml", "uav.speed_m_s", "-19", "> 0"],
+        &[
+            "negative.yaml",
+            "uav.speed_m_s",
+            "-19",
+            "in [1, 1000] [m/s]",
+        ],
     );
 }
 
@@ -225,4 +230,44 @@ fn zero_steps_zero_tests_and_seed_overflow_are_named_errors() {
     ]);
     assert!(!ok);
     assert!(err.contains("overflow the 64-bit seed"), "{err}");
+}
+
+#[test]
+fn parameters_beyond_their_physical_bounds_are_named_errors() {
+    // Each used to abort (an allocation of hundreds of GB) or hang.
+    for (key, value, expected) in [
+        (
+            "plos.prediction_horizon_s",
+            "1e9",
+            "a double in (0, 600] [s]",
+        ),
+        (
+            "reactive_guard.lookahead_s",
+            "1e9",
+            "a double in (0, 600] [s]",
+        ),
+        ("period_s", "1e-9", "a double in [0.001, 10] [s]"),
+        ("uav.speed_m_s", "1e-9", "a double in [1, 1000] [m/s]"),
+        (
+            "path_planner.sample_step_m",
+            "1e-6",
+            "a double in [0.01, 100] [m]",
+        ),
+        (
+            "conflict_detector.path_check_length_m",
+            "1e12",
+            "a double in (0, 100000] [m]",
+        ),
+    ] {
+        let arg = format!("{key}:={value}");
+        assert_fails(&["-p", &arg], &[key, expected]);
+    }
+    let s = temp(
+        "attempts.yaml",
+        &paper_scenario().replace("max_attempts: 10000", "max_attempts: 4000000000"),
+    );
+    assert_fails(
+        &["--scenario", s.to_str().unwrap()],
+        &["placement.max_attempts", "expected 1 to 1000000"],
+    );
 }

@@ -137,6 +137,21 @@ impl ParamSet {
         self.f64_where(key, &format!("a double > 0 [{unit}]"), |x| x > 0.0)
     }
 
+    /// A double parameter in (0, `max`]: the upper bound keeps what the value sizes
+    /// (samples, steps, memory) within what a run can hold.
+    pub fn positive_at_most(&self, key: &str, unit: &str, max: f64) -> Result<f64, ParamError> {
+        self.f64_where(key, &format!("a double in (0, {max}] [{unit}]"), |x| {
+            x > 0.0 && x <= max
+        })
+    }
+
+    /// A double parameter in \[`min`, `max`\].
+    pub fn in_range(&self, key: &str, unit: &str, min: f64, max: f64) -> Result<f64, ParamError> {
+        self.f64_where(key, &format!("a double in [{min}, {max}] [{unit}]"), |x| {
+            (min..=max).contains(&x)
+        })
+    }
+
     /// A double parameter ≥ 0.
     pub fn non_negative(&self, key: &str, unit: &str) -> Result<f64, ParamError> {
         self.f64_where(key, &format!("a double ≥ 0 [{unit}]"), |x| x >= 0.0)

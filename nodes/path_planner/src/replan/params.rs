@@ -70,7 +70,7 @@ impl PlannerParams {
             stretch_step_m: p.non_negative("path_planner.stretch_step_m", "m")?,
             standoff_attempts: count("path_planner.standoff_attempts")?,
             stretch_attempts: count("path_planner.stretch_attempts")?,
-            sample_step_m: p.positive("path_planner.sample_step_m", "m")?,
+            sample_step_m: p.in_range("path_planner.sample_step_m", "m", 0.01, 100.0)?,
             retry_interval_s: p.positive("path_planner.retry_interval_s", "s")?,
             abandon_distance_m: p.positive("path_planner.abandon_distance_m", "m")?,
         };
