@@ -28,6 +28,25 @@ pub enum PathError {
     BadSpacing(f64),
     #[error("point {0} is not finite")]
     NonFinite(usize),
+    #[error("point {0} lies beyond {max:e} m of the origin", max = MAX_ABS_COORDINATE_M)]
+    OutOfRange(usize),
+}
+
+/// Largest |x|, |y| of a path point \[m\] (10,000 km: beyond any scenario; the
+/// geometry library's bounding volumes overflow long before `f64::MAX`).
+pub const MAX_ABS_COORDINATE_M: f64 = 1.0e7;
+
+/// The first point that is not finite, or lies beyond [`MAX_ABS_COORDINATE_M`].
+fn check_points(points: &[Point2<f64>]) -> Result<(), PathError> {
+    for (i, p) in points.iter().enumerate() {
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return Err(PathError::NonFinite(i));
+        }
+        if p.x.abs() > MAX_ABS_COORDINATE_M || p.y.abs() > MAX_ABS_COORDINATE_M {
+            return Err(PathError::OutOfRange(i));
+        }
+    }
+    Ok(())
 }
 
 /// Closest point of a path to a query point.
@@ -55,9 +74,10 @@ impl ClosedPath {
     /// Resamples the closed polygon through `vertices` (the last joins the first)
     /// at `spacing_m`, adjusted down so that the samples close evenly.
     pub fn from_polygon(vertices: &[Point2<f64>], spacing_m: f64) -> Result<Self, PathError> {
-        if spacing_m.is_nan() || spacing_m <= 0.0 {
+        if !(spacing_m.is_finite() && spacing_m > 0.0 && spacing_m <= MAX_ABS_COORDINATE_M) {
             return Err(PathError::BadSpacing(spacing_m));
         }
+        check_points(vertices)?;
         let mut pts: Vec<Point2<f64>> = Vec::with_capacity(vertices.len());
         for v in vertices {
             if pts
@@ -157,18 +177,13 @@ impl ClosedPath {
         points: Vec<Point2<f64>>,
         spacing_m: f64,
     ) -> Result<Self, PathError> {
-        if !(spacing_m.is_finite() && spacing_m > 0.0) {
+        if !(spacing_m.is_finite() && spacing_m > 0.0 && spacing_m <= MAX_ABS_COORDINATE_M) {
             return Err(PathError::BadSpacing(spacing_m));
         }
         if points.len() < 3 {
             return Err(PathError::TooFewPoints(points.len()));
         }
-        if let Some(i) = points
-            .iter()
-            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
-        {
-            return Err(PathError::NonFinite(i));
-        }
+        check_points(&points)?;
         Ok(Self::from_samples(points, spacing_m))
     }
 
@@ -224,8 +239,18 @@ impl ClosedPath {
         (i, x - i as f64)
     }
 
-    /// The closest point of the path to `p`.
+    /// The closest point of the path to `p`. A `p` that is not finite, or lies beyond
+    /// [`MAX_ABS_COORDINATE_M`], has no closest point: its projection is the first
+    /// sample with a NaN cross-track offset (the geometry library would panic on it).
     pub fn project(&self, p: &Point2<f64>) -> Projection {
+        if !(p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M) {
+            return Projection {
+                s_m: 0.0,
+                point: self.points[0],
+                heading_rad: self.segment_heading(0),
+                cross_track_m: f64::NAN,
+            };
+        }
         let (proj, (segment, location)) = self.shape.project_local_point_and_get_location(p, false);
         let i = segment as usize;
         let t = match location {
@@ -268,6 +293,47 @@ impl ClosedPath {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn non_finite_or_far_points_are_errors_and_never_panic() {
+        let far = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(1e300, 0.0),
+            Point2::new(0.0, 10.0),
+        ];
+        assert_eq!(
+            ClosedPath::from_uniform_samples(far.clone(), 1.0).unwrap_err(),
+            PathError::OutOfRange(1)
+        );
+        assert_eq!(
+            ClosedPath::from_polygon(&far, 1.0).unwrap_err(),
+            PathError::OutOfRange(1)
+        );
+        let mut nan = far;
+        nan[1].x = f64::NAN;
+        assert_eq!(
+            ClosedPath::from_polygon(&nan, 1.0).unwrap_err(),
+            PathError::NonFinite(1)
+        );
+        let square = [
+            Point2::new(0.0, 0.0),
+            Point2::new(100.0, 0.0),
+            Point2::new(100.0, 100.0),
+            Point2::new(0.0, 100.0),
+        ];
+        let path = ClosedPath::from_polygon(&square, 1.0).unwrap();
+        for p in [
+            Point2::new(f64::NAN, 0.0),
+            Point2::new(0.0, f64::INFINITY),
+            Point2::new(1e300, -1e300),
+        ] {
+            let q = path.project(&p);
+            assert!(q.cross_track_m.is_nan(), "{p:?}: {q:?}");
+            assert!(path.distance(&p).is_nan());
+        }
+        // A finite point nearby projects as before.
+        assert!((path.distance(&Point2::new(50.0, -3.0)) - 3.0).abs() < 1e-9);
+    }
     use super::*;
     use std::f64::consts::PI;
 
