@@ -119,28 +119,6 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
     };
     let mut inbox = Inbox::new(spec, stepping, run.uav, run.fleet.clone(), names.clone())?;
     let now = Instant::now();
-    let topics: Vec<&str> = names.iter().map(String::as_str).collect();
-    // Recorded inputs the node would not take, by step: the first reason of each.
-    let mut rejected: BTreeMap<u64, String> = BTreeMap::new();
-    for m in run.bag.messages(Some(&topics))? {
-        let m = m?;
-        let Some(i) = names.iter().position(|n| *n == m.channel.topic) else {
-            continue;
-        };
-        let msg = decode(bag_path, &m.channel.topic, &m.channel.type_name, &m.data)?;
-        let step = msg.step_key().map(|k| k.step);
-        // The first copy of each step is kept: later ones are lockstep resends.
-        let offer = inbox.offer(i, msg, now);
-        if let (Some(reason), Some(step)) = (offer.rejection(), step) {
-            let detail = match &offer {
-                crate::host::Offer::Invalid(e) => e.to_string(),
-                _ => reason.to_string(),
-            };
-            rejected
-                .entry(step)
-                .or_insert_with(|| format!("{} step {step}: {detail}", m.channel.topic));
-        }
-    }
     // The recorded outputs of this UAV, by output and step (first copy of each).
     let mut recorded: Vec<BTreeMap<u64, Message>> = vec![BTreeMap::new(); spec.outputs.len()];
     let out_names: Vec<String> = spec
@@ -171,38 +149,65 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
     };
     let mut node = N::new(params)?;
     let mut out = NodeReplay::default();
-    while let Some(k) = inbox.ready(now).filter(|&k| k <= last) {
-        let outputs = node
-            .step(&inbox.inputs(k, None))
-            .with_context(|| format!("{}: step {k}", bag_path.display()))?;
-        if ran.contains_key(&k) {
-            for (topic, replayed) in outputs.iter() {
-                let i = spec
-                    .output(topic)
-                    .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
-                let rec = recorded[i].get(&k).ok_or_else(|| {
-                    anyhow!(
-                        "{}: {} has no message of UAV {} step {k}",
-                        bag_path.display(),
-                        out_names[i],
-                        run.uav
-                    )
-                })?;
-                if let Some(d) = diff_value("", &rec.to_json(), &replayed.to_json()) {
-                    out.differences.push((k, format!("{} {d}", out_names[i])));
-                    break;
-                }
-            }
-            out.steps += 1;
+    // Recorded inputs the node would not take, by step: the first reason of each.
+    let mut rejected: BTreeMap<u64, String> = BTreeMap::new();
+    let topics: Vec<&str> = names.iter().map(String::as_str).collect();
+    // The inputs in recorded order, each step run as soon as its inputs are in, as
+    // the live node does (offered all at once, most would be steps far ahead).
+    for m in run.bag.messages(Some(&topics))? {
+        let m = m?;
+        let Some(i) = names.iter().position(|n| *n == m.channel.topic) else {
+            continue;
+        };
+        let msg = decode(bag_path, &m.channel.topic, &m.channel.type_name, &m.data)?;
+        let step = msg.step_key().map(|k| k.step);
+        // The first copy of each step is kept: later ones are lockstep resends.
+        let offer = inbox.offer(i, msg, now);
+        if let (Some(reason), Some(step)) = (offer.rejection(), step) {
+            let detail = match &offer {
+                crate::host::Offer::Invalid(e) => e.to_string(),
+                _ => reason.to_string(),
+            };
+            rejected
+                .entry(step)
+                .or_insert_with(|| format!("{} step {step}: {detail}", m.channel.topic));
         }
-        inbox.done(k, outputs, now);
+        while let Some(k) = inbox.ready(now).filter(|&k| k <= last) {
+            let outputs = node
+                .step(&inbox.inputs(k, None))
+                .with_context(|| format!("{}: step {k}", bag_path.display()))?;
+            if ran.contains_key(&k) {
+                for (topic, replayed) in outputs.iter() {
+                    let i = spec
+                        .output(topic)
+                        .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
+                    let rec = recorded[i].get(&k).ok_or_else(|| {
+                        anyhow!(
+                            "{}: {} has no message of UAV {} step {k}",
+                            bag_path.display(),
+                            out_names[i],
+                            run.uav
+                        )
+                    })?;
+                    if let Some(d) = diff_value("", &rec.to_json(), &replayed.to_json()) {
+                        out.differences.push((k, format!("{} {d}", out_names[i])));
+                        break;
+                    }
+                }
+                out.steps += 1;
+            }
+            inbox.done(k, outputs, now);
+        }
     }
     if let Some(k) = inbox
         .next_step()
         .filter(|&k| ran.range(k..).next().is_some())
     {
+        let why = rejected
+            .get(&k)
+            .map_or(String::new(), |r| format!(" (rejected: {r})"));
         bail!(
-            "{}: step {k} cannot be replayed: no message on {} for it",
+            "{}: step {k} cannot be replayed: no message on {} for it{why}",
             bag_path.display(),
             inbox.missing(k).join(", ")
         );

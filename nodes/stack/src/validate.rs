@@ -49,7 +49,7 @@ impl Check {
         Ok(())
     }
 
-    /// Not NaN, ≥ 0 and at most `max`, or +∞ (a distance or time that never comes).
+    /// Not NaN, ≥ 0 and at most `max`, or +∞ (a time that never comes).
     fn non_negative_or_never(&self, field: &str, v: f64, max: f64) -> Result<(), ConvertError> {
         if v == f64::INFINITY {
             return Ok(());
@@ -58,6 +58,15 @@ impl Check {
             return Err(self.fail(field, format!("{v} is not in [0, {max:e}] or +inf")));
         }
         Ok(())
+    }
+
+    /// Not NaN: a signed value within ±`max`, or ±∞ (a clearance, negative when two
+    /// discs overlap, or a minimum that never comes).
+    fn signed_or_unbounded(&self, field: &str, v: f64, max: f64) -> Result<(), ConvertError> {
+        if v.is_infinite() || (v.is_finite() && v.abs() <= max) {
+            return Ok(());
+        }
+        Err(self.fail(field, format!("{v} is not in [-{max:e}, {max:e}] or ±inf")))
     }
 
     fn len(&self, field: &str, n: usize) -> Result<(), ConvertError> {
@@ -122,13 +131,18 @@ pub fn obstacle_array(m: &msg::ObstacleArray) -> Result<(), ConvertError> {
     Ok(())
 }
 
-/// `hcas_msgs/msg/HeadingRateCommand` (an invalid command's heading rate is not read,
-/// but must still be a number).
+/// `hcas_msgs/msg/HeadingRateCommand`. Of an invalid command (`valid = false`) only
+/// the layer and the array lengths are read: its rate and plan are not used.
 pub fn command(m: &msg::HeadingRateCommand) -> Result<(), ConvertError> {
     let c = Check {
         message: "hcas_msgs/msg/HeadingRateCommand",
     };
     convert::command(m)?;
+    c.len("predicted", m.predicted.len())?;
+    c.len("controls", m.controls.len())?;
+    if !m.valid {
+        return Ok(());
+    }
     c.within("heading_rate", m.heading_rate, MAX_ABS_HEADING_RATE_RAD_S)?;
     c.states("predicted", &m.predicted)?;
     c.rates("controls", &m.controls)?;
@@ -143,21 +157,13 @@ pub fn conflict_status(m: &msg::ConflictStatus) -> Result<(), ConvertError> {
     c.len("conflicts", m.conflicts.len())?;
     convert::conflict_status(m)?;
     for (i, x) in m.conflicts.iter().enumerate() {
-        c.non_negative_or_never(
-            &format!("conflicts[{i}].distance"),
-            x.distance,
-            MAX_ABS_SCALAR,
-        )?;
-        c.non_negative_or_never(
-            &format!("conflicts[{i}].predicted_min_distance"),
-            x.predicted_min_distance,
-            MAX_ABS_SCALAR,
-        )?;
-        c.non_negative_or_never(
-            &format!("conflicts[{i}].time_to_min"),
-            x.time_to_min,
-            MAX_ABS_SCALAR,
-        )?;
+        for (name, v) in [
+            ("distance", x.distance),
+            ("predicted_min_distance", x.predicted_min_distance),
+            ("time_to_min", x.time_to_min),
+        ] {
+            c.signed_or_unbounded(&format!("conflicts[{i}].{name}"), v, MAX_ABS_SCALAR)?;
+        }
     }
     Ok(())
 }
@@ -246,14 +252,18 @@ mod tests {
             ..Default::default()
         };
         assert!(command(&nan).unwrap_err().field.contains("heading_rate"));
-        let invalid_but_huge = msg::HeadingRateCommand {
+        let valid_but_huge = msg::HeadingRateCommand {
             heading_rate: 1e9,
+            valid: true,
             ..Default::default()
         };
-        assert_eq!(
-            command(&invalid_but_huge).unwrap_err().field,
-            "heading_rate"
-        );
+        assert_eq!(command(&valid_but_huge).unwrap_err().field, "heading_rate");
+        // An invalid command's rate is not read (a layer may leave it at anything).
+        command(&msg::HeadingRateCommand {
+            heading_rate: f64::NAN,
+            ..Default::default()
+        })
+        .unwrap();
         let layer = msg::HeadingRateCommand {
             layer: 9,
             ..Default::default()
@@ -289,6 +299,13 @@ mod tests {
         );
         c.conflicts[0].distance = 10.0;
         c.conflicts[0].time_to_min = f64::INFINITY;
+        // A clearance is negative when the discs overlap (what the detector publishes).
+        c.conflicts[0].predicted_min_distance = -9.16;
         conflict_status(&c).unwrap();
+        c.conflicts[0].predicted_min_distance = f64::NAN;
+        assert_eq!(
+            conflict_status(&c).unwrap_err().field,
+            "conflicts[0].predicted_min_distance"
+        );
     }
 }
