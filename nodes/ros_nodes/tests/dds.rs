@@ -199,6 +199,17 @@ fn no_params(_: &ParamSet) -> Result<(), ParamError> {
     Ok(())
 }
 
+/// A node of the test itself on `domain`, over loopback, with no parameters.
+fn test_node(name: &str, domain: u16) -> RosNode<()> {
+    RosNode::builder(name)
+        .domain_id(domain)
+        .network(Network::Loopback)
+        .install_signals(false)
+        .args(Vec::<String>::new())
+        .build(no_params)
+        .unwrap()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "opens DDS participants: run inside tests/netns.sh"]
 async fn bad_messages_on_every_kind_of_input_change_nothing() {
@@ -208,13 +219,7 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
     // A foreign node publishing, a few steps ahead of the run, messages no node may
     // use: a NaN command marked valid, an unknown layer, a state at NaN, an intent
     // "from UAV 3" with an infinite prediction, a state of another UAV.
-    let mut node = RosNode::builder("hostile")
-        .domain_id(DOMAIN)
-        .network(Network::Loopback)
-        .install_signals(false)
-        .args(Vec::<String>::new())
-        .build(no_params)
-        .unwrap();
+    let mut node = test_node("hostile", DOMAIN);
     let dmpc = node
         .publisher::<HeadingRateCommand>("/uav1/cmd/dmpc", 10)
         .unwrap();
@@ -306,13 +311,7 @@ async fn a_remapped_inner_layer_is_the_one_applied() {
     cfg.ros_args = vec!["-r".into(), "arbiter:cmd/reactive:=cmd/reactive_alt".into()];
     // The replacement: answers every UAV's conflicts of step k with SWAPPED_RATE
     // (valid only in inner conflicts, as an inner layer does).
-    let mut node = RosNode::builder("reactive_alt")
-        .domain_id(DOMAIN)
-        .network(Network::Loopback)
-        .install_signals(false)
-        .args(Vec::<String>::new())
-        .build(no_params)
-        .unwrap();
+    let mut node = test_node("reactive_alt", DOMAIN);
     let ids = [1u32, 2, 3, 4, 5];
     let mut subs = Vec::new();
     let mut pubs = Vec::new();
@@ -384,13 +383,7 @@ async fn realtime_arbiter_falls_back_when_the_dmpc_dies() {
         "stepping.mode".into(),
         ParamValue::String("realtime".into()),
     )];
-    let mut watcher = RosNode::builder("cmd_watch")
-        .domain_id(DOMAIN)
-        .network(Network::Loopback)
-        .install_signals(false)
-        .args(Vec::<String>::new())
-        .build(no_params)
-        .unwrap();
+    let mut watcher = test_node("cmd_watch", DOMAIN);
     let cmds = watcher
         .subscription::<HeadingRateCommand>("/uav1/cmd", 50)
         .unwrap();
