@@ -22,6 +22,9 @@ macro_rules! known {
 pub const KNOWN_TYPES: &[KnownType] = known![
     hcas_msgs::builtin_interfaces::msg::Duration,
     hcas_msgs::builtin_interfaces::msg::Time,
+    hcas_msgs::diagnostic_msgs::msg::DiagnosticArray,
+    hcas_msgs::diagnostic_msgs::msg::DiagnosticStatus,
+    hcas_msgs::diagnostic_msgs::msg::KeyValue,
     hcas_msgs::geometry_msgs::msg::Point,
     hcas_msgs::geometry_msgs::msg::Pose,
     hcas_msgs::geometry_msgs::msg::Quaternion,

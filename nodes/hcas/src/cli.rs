@@ -77,6 +77,10 @@ pub struct LaunchArgs {
     /// Step on the wall clock (period T) instead of lockstep.
     #[arg(long)]
     pub realtime: bool,
+    /// Realtime: start a node that exits before the run ends again (after 1 s), as
+    /// `ros2 launch`'s `respawn=True`.
+    #[arg(long, requires = "realtime")]
+    pub respawn: bool,
     /// Discover peers on every network interface (a fleet over several hosts);
     /// by default DDS stays on loopback.
     #[arg(long)]

@@ -38,7 +38,12 @@ impl SimBagRecorder {
     pub fn create(dir: &Path, info: &RunInfo, params: &FleetParams) -> Result<Self> {
         let mut bag = BagWriter::create_in(dir, &info.scenario, info.seed, BagOptions::default())?;
         bag.write_run_info(info)?;
-        let list = fleet_topics(&info.uav_ids);
+        // `/diagnostics` says what DDS nodes rejected; in process nothing crosses a
+        // boundary.
+        let list: Vec<RecordTopic> = fleet_topics(&info.uav_ids)
+            .into_iter()
+            .filter(|t| t.per_step)
+            .collect();
         for t in &list {
             let def = hcas_bag::known_type(t.type_name)
                 .ok_or_else(|| anyhow!("no schema for {}", t.type_name))?

@@ -7,7 +7,8 @@
 //! validated through the node's typed parser ([`parameters`]), `/clock` as
 //! `rosgraph_msgs/msg/Clock` driving the node's sim clock ([`clock`]), typed topics
 //! with explicit QoS ([`topic`]), logging to the terminal and `/rosout`
-//! ([`logging`]), and clean shutdown on SIGINT/SIGTERM ([`shutdown`]).
+//! ([`logging`]), clean shutdown on SIGINT/SIGTERM ([`shutdown`]), and which node
+//! published a sample ([`graph`]).
 //!
 //! ```no_run
 //! use hcas_msgs::msg::UavState;
@@ -44,6 +45,7 @@
 pub mod args;
 pub mod clock;
 mod error;
+pub mod graph;
 pub mod logging;
 pub mod names;
 pub mod node;
@@ -54,6 +56,7 @@ pub mod topic;
 pub use args::{parse_ros_args, RosArgs, RosArgsError};
 pub use clock::{ClockPublisher, SimClock};
 pub use error::RosError;
+pub use graph::WriterNames;
 pub use logging::Logger;
 pub use names::{expand_name, NameError, Remap};
 pub use node::{

@@ -89,6 +89,9 @@ pub struct LaunchConfig {
     pub log_level: String,
     /// Where the generated parameter file and the summary go.
     pub work_dir: PathBuf,
+    /// Realtime: start a node again [`RESPAWN_DELAY`] after it exits early, as
+    /// `ros2 launch`'s `respawn=True` does (refused in lockstep, see the module docs).
+    pub respawn: bool,
 }
 
 impl LaunchConfig {
@@ -115,26 +118,64 @@ impl LaunchConfig {
             domain_id: None,
             log_level: "warn".into(),
             work_dir,
+            respawn: false,
         }
     }
+}
+
+/// A node process of a launch (the simulator excluded).
+#[derive(Debug)]
+pub struct NodeProcess {
+    /// Fully qualified node name.
+    pub fqn: String,
+    pub child: Child,
+    kind: NodeKind,
+    /// Its `--ros-args` (to start it again).
+    args: Vec<String>,
+}
+
+/// A node that exited before the run ended (realtime), and what became of it.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct LostNode {
+    /// Fully qualified node name.
+    pub node: String,
+    /// How it exited (`exit status: 2`, `signal: 9 (SIGKILL)`).
+    pub status: String,
+    /// The step the simulator had reached when the launcher saw it gone.
+    pub lost_at_step: u64,
+    /// The step at which it was started again (`--respawn`), if it was.
+    pub respawned_at_step: Option<u64>,
+    /// Steps flown without it (to its respawn, or to the end).
+    pub steps_without: u64,
 }
 
 /// A launched fleet.
 pub struct Launch {
     pub sim: Child,
-    /// `(fully qualified node name, process)`, the simulator excluded.
-    pub nodes: Vec<(String, Child)>,
+    /// The other nodes.
+    pub nodes: Vec<NodeProcess>,
     pub summary_file: PathBuf,
     pub steps: u64,
     /// `stepping.mode` is `realtime`: a node other than the simulator may exit early.
     pub realtime: bool,
-    /// Nodes that exited before the run ended (realtime only), with how.
-    pub lost: Vec<(String, std::process::ExitStatus)>,
+    /// Nodes that exited before the run ended (realtime only).
+    pub lost: Vec<LostNode>,
     /// The recorder of [`start_recorded`].
     pub recorder: Option<Recorder>,
+    /// What the nodes were started with (for `--respawn`).
+    cfg: LaunchConfig,
     /// SIGINT/SIGTERM to the launcher.
     signals: Signals,
 }
+
+/// How long a respawning launch waits before starting a dead node again (the default
+/// `respawn_delay` of a `ros2 launch` file is 0; a short delay keeps a node that dies
+/// at once from spinning).
+pub const RESPAWN_DELAY: Duration = Duration::from_secs(1);
+
+/// How often the launcher checks its nodes: a node's death is seen within this (the
+/// paper's period is 100 ms).
+pub const CHECK_INTERVAL: Duration = Duration::from_millis(50);
 
 /// The launcher's SIGINT and SIGTERM streams: registered when created, so a signal
 /// that arrives while no one is polling is kept for the next poll.
@@ -196,6 +237,13 @@ fn start_resolved(
     fleet: &FleetParams,
     signals: Signals,
 ) -> Result<Launch> {
+    let realtime = fleet.stepping.mode == SteppingMode::Realtime;
+    if cfg.respawn && !realtime {
+        bail!(
+            "--respawn needs a realtime launch (--realtime): in lockstep every step waits \
+             for every node, so a node lost mid-run ends the run"
+        );
+    }
     std::fs::create_dir_all(&cfg.work_dir)
         .with_context(|| format!("create {}", cfg.work_dir.display()))?;
     let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
@@ -228,7 +276,13 @@ fn start_resolved(
             let mut args = common.clone();
             args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
             args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
-            nodes.push((fqn, spawn(cfg, kind, &args, false)?));
+            let child = spawn(cfg, kind, &args, false)?;
+            nodes.push(NodeProcess {
+                fqn,
+                child,
+                kind,
+                args,
+            });
         }
     }
     let mut args = common;
@@ -258,9 +312,10 @@ fn start_resolved(
         nodes,
         summary_file,
         steps,
-        realtime: fleet.stepping.mode == SteppingMode::Realtime,
+        realtime,
         lost: Vec::new(),
         recorder: None,
+        cfg: cfg.clone(),
         signals,
     })
 }
@@ -438,7 +493,9 @@ impl Launch {
             None => None,
         };
         outcome?;
-        Ok((RunSummary::read(&self.summary_file)?, bag))
+        let mut summary = RunSummary::read(&self.summary_file)?;
+        summary.lost_nodes = std::mem::take(&mut self.lost);
+        Ok((summary, bag))
     }
 
     async fn wait_inner(&mut self, mut progress: impl FnMut(u64)) -> Result<()> {
@@ -448,11 +505,18 @@ impl Launch {
             .take()
             .ok_or_else(|| anyhow!("no simulator stdout"))?;
         let mut lines = BufReader::new(stdout).lines();
+        // One interval for the whole run: a sleep made afresh each iteration never
+        // fired while step lines came faster than it.
+        let mut check = tokio::time::interval(CHECK_INTERVAL);
+        check.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        let mut step = 0u64;
+        let mut respawns: Vec<(tokio::time::Instant, usize)> = Vec::new();
         let outcome: Result<()> = loop {
             tokio::select! {
                 line = lines.next_line() => match line {
                     Ok(Some(l)) => {
                         if let Some(k) = l.strip_prefix("step ").and_then(|k| k.trim().parse().ok()) {
+                            step = k;
                             progress(k);
                         }
                     }
@@ -462,30 +526,92 @@ impl Launch {
                         break if status.success() { Ok(()) } else { Err(anyhow!("/sensing_sim exited with {status}")) };
                     }
                 },
-                _ = tokio::time::sleep(Duration::from_millis(200)) => {
-                    if let Some((fqn, status)) = self.exited_early() {
-                        if !self.realtime {
-                            break Err(anyhow!("{fqn} exited with {status} before the run ended"));
+                _ = check.tick() => {
+                    while let Some((i, status)) = self.exited_early() {
+                        let fqn = self.nodes[i].fqn.clone();
+                        tracing::warn!("{fqn} exited with {status} at step {step}; the realtime run goes on without it{}",
+                            if self.cfg.respawn { format!(", restarting it in {RESPAWN_DELAY:?}") } else { String::new() });
+                        self.lost.push(LostNode {
+                            node: fqn,
+                            status: status.to_string(),
+                            lost_at_step: step,
+                            respawned_at_step: None,
+                            steps_without: 0,
+                        });
+                        if self.cfg.respawn {
+                            respawns.push((tokio::time::Instant::now() + RESPAWN_DELAY, i));
                         }
-                        tracing::warn!("{fqn} exited with {status}; the realtime run goes on without it");
-                        self.lost.push((fqn, status));
+                    }
+                    if !self.realtime {
+                        if let Some((i, status)) = self.first_exited() {
+                            break Err(anyhow!("{} exited with {status} at step {step}, before the run ended", self.nodes[i].fqn));
+                        }
+                    }
+                    let now = tokio::time::Instant::now();
+                    let (due, later): (Vec<_>, Vec<_>) = respawns.drain(..).partition(|(t, _)| *t <= now);
+                    respawns = later;
+                    for (_, i) in due {
+                        if let Err(e) = self.respawn(i, step) {
+                            tracing::error!("{e:#}");
+                        }
                     }
                 }
                 e = self.signals.next() => break Err(e),
             }
         };
+        for l in &mut self.lost {
+            l.steps_without = l
+                .respawned_at_step
+                .unwrap_or(step)
+                .saturating_sub(l.lost_at_step);
+        }
         self.stop().await;
         outcome
     }
 
-    /// A node that has exited, taken out of [`Launch::nodes`].
-    fn exited_early(&mut self) -> Option<(String, std::process::ExitStatus)> {
-        let (i, status) = self
-            .nodes
+    /// The index and exit status of a node that exited and was not yet seen gone (it
+    /// is marked seen).
+    fn exited_early(&mut self) -> Option<(usize, std::process::ExitStatus)> {
+        if !self.realtime {
+            return None;
+        }
+        let seen: Vec<usize> = self
+            .lost
+            .iter()
+            .filter(|l| l.respawned_at_step.is_none())
+            .filter_map(|l| self.nodes.iter().position(|n| n.fqn == l.node))
+            .collect();
+        self.nodes.iter_mut().enumerate().find_map(|(i, n)| {
+            if seen.contains(&i) {
+                return None;
+            }
+            n.child.try_wait().ok().flatten().map(|s| (i, s))
+        })
+    }
+
+    /// A node that has exited (lockstep: the run cannot go on).
+    fn first_exited(&mut self) -> Option<(usize, std::process::ExitStatus)> {
+        self.nodes
             .iter_mut()
             .enumerate()
-            .find_map(|(i, (_, c))| c.try_wait().ok().flatten().map(|s| (i, s)))?;
-        Some((self.nodes.remove(i).0, status))
+            .find_map(|(i, n)| n.child.try_wait().ok().flatten().map(|s| (i, s)))
+    }
+
+    /// Starts node `i` again (`--respawn`) at step `step`.
+    fn respawn(&mut self, i: usize, step: u64) -> Result<()> {
+        let n = &mut self.nodes[i];
+        n.child = spawn(&self.cfg, n.kind, &n.args, false)
+            .with_context(|| format!("respawn {}", n.fqn))?;
+        tracing::warn!("{} started again at step {step}", n.fqn);
+        if let Some(l) = self
+            .lost
+            .iter_mut()
+            .rev()
+            .find(|l| l.node == n.fqn && l.respawned_at_step.is_none())
+        {
+            l.respawned_at_step = Some(step);
+        }
+        Ok(())
     }
 
     /// SIGINT to every node still running, SIGKILL after 5 s; returns once every node
@@ -504,13 +630,13 @@ impl Launch {
             }
         }
         interrupt(&self.sim);
-        for (_, c) in &self.nodes {
-            interrupt(c);
+        for n in &self.nodes {
+            interrupt(&n.child);
         }
         let all = async {
             let _ = self.sim.wait().await;
-            for (_, c) in self.nodes.iter_mut() {
-                let _ = c.wait().await;
+            for n in self.nodes.iter_mut() {
+                let _ = n.child.wait().await;
             }
         };
         if tokio::time::timeout(Duration::from_secs(5), all)
@@ -519,8 +645,8 @@ impl Launch {
         {
             tracing::warn!("nodes still running 5 s after SIGINT: killing them");
             let _ = self.sim.kill().await;
-            for (_, c) in self.nodes.iter_mut() {
-                let _ = c.kill().await;
+            for n in self.nodes.iter_mut() {
+                let _ = n.child.kill().await;
             }
         }
     }

@@ -37,7 +37,9 @@
 //! `hcas launch` starts all of them for a scenario.
 
 pub mod arbiter;
+pub mod boundary;
 pub mod conflict_detector;
+pub mod diagnostics;
 pub mod dmpc_controller;
 pub mod host;
 pub mod inputs;
@@ -53,6 +55,7 @@ pub mod sensing_sim;
 pub mod summary;
 pub mod topics;
 pub mod viz;
+pub mod writers;
 
 use std::process::ExitCode;
 

@@ -29,7 +29,8 @@ pub fn with_type<V: TypeVisitor>(type_name: &str, visit: V) -> Option<V::Output>
         msg::HeadingRateCommand,
         msg::ConflictStatus,
         msg::Intent,
-        hcas_msgs::visualization_msgs::msg::MarkerArray
+        hcas_msgs::visualization_msgs::msg::MarkerArray,
+        hcas_msgs::diagnostic_msgs::msg::DiagnosticArray
     );
     None
 }
@@ -94,6 +95,12 @@ stamped_by_header!(
 impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
     fn stamp(&self) -> Option<&Time> {
         Some(&self.clock)
+    }
+}
+
+impl Stamped for hcas_msgs::diagnostic_msgs::msg::DiagnosticArray {
+    fn stamp(&self) -> Option<&Time> {
+        Some(&self.header.stamp)
     }
 }
 

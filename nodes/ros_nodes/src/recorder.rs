@@ -4,7 +4,8 @@
 //!
 //! - **Topics**: [`fleet_topics`] of the scenario's fleet: `/clock`, `/world/truth`,
 //!   `/viz`, `/fleet/intent` and per UAV `state`, `detections`, `reference_path`,
-//!   `cmd/track`, `conflicts`, `cmd/dmpc`, `cmd/reactive`, `cmd`.
+//!   `cmd/track`, `conflicts`, `cmd/dmpc`, `cmd/reactive`, `cmd`; last `/diagnostics`
+//!   (what each node rejected, [`crate::diagnostics`]).
 //! - **QoS**: the readers are reliable, volatile, keep-last like the nodes' (see
 //!   [`crate::topics`]), with a deeper reader cache ([`READER_DEPTH`]) so that a
 //!   recorder busy compressing a chunk never loses a sample; the channel metadata
@@ -44,6 +45,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use anyhow::{anyhow, Context, Result};
 use hcas_bag::{BagOptions, BagSummary, BagWriter, QosDescription, RunInfo};
 use hcas_msgs::builtin_interfaces::msg::Time;
+use hcas_msgs::diagnostic_msgs::msg::DiagnosticArray;
 use hcas_msgs::std_msgs::msg::Header;
 use hcas_msgs::RosMessage;
 use hcas_ros::ros2_client::Gid;
@@ -106,6 +108,9 @@ pub struct RecordTopic {
     pub type_name: &'static str,
     /// The QoS its publishers offer (the channel's `offered_qos_profiles`).
     pub offered: QosDescription,
+    /// Its publishers publish every step, so the end handshake waits for the run's
+    /// last step on it (not so `/diagnostics`, published when counts change).
+    pub per_step: bool,
 }
 
 impl RecordTopic {
@@ -115,6 +120,17 @@ impl RecordTopic {
             topic,
             type_name: o.type_name,
             offered: QosDescription::reliable(o.depth.of(fleet_len) as u64),
+            per_step: true,
+        }
+    }
+
+    /// `/diagnostics`, which every node publishes ([`crate::diagnostics`]).
+    pub fn diagnostics() -> Self {
+        Self {
+            topic: crate::diagnostics::TOPIC.to_string(),
+            type_name: <DiagnosticArray as RosMessage>::TYPE_NAME,
+            offered: QosDescription::reliable(topics::DEPTH as u64),
+            per_step: false,
         }
     }
 }
@@ -147,6 +163,7 @@ pub fn fleet_topics(uav_ids: &[u32]) -> Vec<RecordTopic> {
                 .map(|o| RecordTopic::declared(uav_topic(id, o.topic), o, n)),
         );
     }
+    t.push(RecordTopic::diagnostics());
     t
 }
 
@@ -259,6 +276,7 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
     fn forward(&self, index: usize, tx: mpsc::UnboundedSender<Received>) -> JoinHandle<()> {
         let sub = Arc::clone(self);
         tokio::spawn(async move {
+            let mut unreadable = 0u64;
             loop {
                 match sub.recv_with_info().await {
                     Ok((m, info)) => {
@@ -297,7 +315,12 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
                         }
                     }
                     Err(e) => {
-                        tracing::warn!("recorder: {e}");
+                        // Warned at the 1st, 10th, 100th, … (a flood of bad samples
+                        // must not flood the log).
+                        unreadable = unreadable.saturating_add(1);
+                        if crate::boundary::warning_due(unreadable) {
+                            tracing::warn!("recorder: {e} ({unreadable} unreadable so far)");
+                        }
                         tokio::time::sleep(Duration::from_millis(50)).await;
                     }
                 }
@@ -469,9 +492,16 @@ async fn record(
     };
     // The end the simulator announced.
     let mut end: Option<Time> = None;
+    // Of the topics the end handshake waits on (0: not waited on).
     let publishers = |subs: &[(usize, Box<dyn AnySubscription>)], node: &RosNode<()>| {
         subs.iter()
-            .map(|(_, s)| s.publisher_count(node.node()))
+            .map(|(i, s)| {
+                if cfg.topics[*i].per_step {
+                    s.publisher_count(node.node())
+                } else {
+                    0
+                }
+            })
             .collect::<Vec<_>>()
     };
     let stopped = 'run: {

@@ -30,12 +30,15 @@ use hcas_msgs::msg;
 use hcas_msgs::rosgraph_msgs::msg::Clock;
 use hcas_msgs::std_msgs::msg::Header;
 use hcas_msgs::visualization_msgs::msg::MarkerArray;
-use hcas_ros::{ros_info, ros_warn, Publisher, RosNode, Subscription};
-use hcas_stack::convert;
+use hcas_ros::ros2_client::MessageInfo;
+use hcas_ros::{ros_info, ros_warn, Publisher, RosNode, Subscription, WriterNames};
 use hcas_stack::fleet_params::SteppingMode;
 use hcas_stack::sim::SimStage;
+use hcas_stack::{convert, validate};
 use tokio::time::Instant as TokioInstant;
 
+use crate::boundary::{Admit, Gate, Rejections, FOREIGN_WRITER, UNIDENTIFIED_WRITER};
+use crate::diagnostics::Reporter;
 use crate::host::{Depth, Output, OutputSpec};
 use crate::messages::time_ns;
 use crate::params::SimNodeParams;
@@ -45,6 +48,7 @@ use crate::topics::{
     STATE, VIZ, WORLD_TRUTH,
 };
 use crate::viz::{fleet_markers, reference_marker, UavView};
+use crate::writers::Writers;
 
 const CLOCK: Output<Clock> = Output::new(CLOCK_TOPIC);
 const TRUTH: Output<msg::ObstacleArray> = Output::new(WORLD_TRUTH);
@@ -95,6 +99,14 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             reference: node.subscription(&uav_topic(u.id, REFERENCE_PATH), DEPTH)?,
         });
     }
+    let cmd_topics: Vec<String> = io.iter().map(|u| u.cmd.topic().to_string()).collect();
+    let fleet: Vec<u32> = io.iter().map(|u| u.id).collect();
+    let mut gate = Gate::new(Writers::new(&cmd_topics, &fleet, &node.ros_args().remaps)?);
+    let mut graph = WriterNames::start(&mut node)?;
+    let mut rejections = Rejections::default();
+    let mut reporter = Reporter::new(&mut node, period)?;
+    // The last step flown.
+    let mut k_done: Option<u64> = None;
     let log = node.logger();
     let shutdown = node.shutdown_signal();
     let lockstep = p.stepping.mode == SteppingMode::Lockstep;
@@ -132,7 +144,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
                 let missing: Vec<&str> = io.iter().filter(|u| u.cmd.inner().get_publisher_count(node.node()) == 0).map(|u| u.cmd.topic()).collect();
                 bail!("{}: no publisher on {} within {} s of start (stepping.timeout_s)", node.fully_qualified_name(), missing.join(", "), p.stepping.timeout_s);
             }
-            _ = shutdown.wait() => return finish(node, io).await,
+            _ = shutdown.wait() => return finish(node, io, graph, reporter.finish(&rejections, k_done, &log)).await,
         }
     }
     // A recorder subscribes the handshake topic once it hears every topic: step 0 then
@@ -152,7 +164,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             _ = tokio::time::sleep(Duration::from_secs_f64(p.stepping.timeout_s)) => {
                 bail!("{}: no recorder subscribed {} within {} s (stepping.timeout_s; stepping.wait_for_recorder is set)", node.fully_qualified_name(), h.recording.topic(), p.stepping.timeout_s);
             }
-            _ = shutdown.wait() => return finish(node, io).await,
+            _ = shutdown.wait() => return finish(node, io, graph, reporter.finish(&rejections, k_done, &log)).await,
         }
         Some(h)
     } else {
@@ -205,7 +217,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
                             ros_warn!(log, "stopped: the end handshake failed ({e}): the bag may miss the last samples");
                         }
                     }
-                    return finish(node, io).await;
+                    return finish(node, io, graph, reporter.finish(&rejections, k_done, &log)).await;
                 }
                 _ = tokio::time::sleep_until(wake) => {
                     if !lockstep {
@@ -218,11 +230,19 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
                     publish_step(&sim, k, &clock_pub, &truth_pub, &io, period, v.speed_m_s).await?;
                     resend += RESEND;
                 }
-                (i, m) = recv_any(&io) => {
-                    let m = m?;
-                    // Realtime takes the newest command of a step not later than k.
-                    if m.step == k || (!lockstep && m.step <= k) {
-                        cmds[i] = Some(m);
+                (i, m) = recv_any(&io) => match m {
+                    Ok((m, info)) => {
+                        let (admit, pushed_out) = gate.admit(&graph, i, m.uav_id, info.publisher_gid(), m);
+                        if let Some(j) = pushed_out {
+                            rejections.reject(&log, io[j].cmd.topic(), UNIDENTIFIED_WRITER, "its writer is named by no node of the graph");
+                        }
+                        take_cmd(&io[i], admit, k, lockstep, &mut cmds[i], &mut rejections, &log);
+                    }
+                    Err(e) => rejections.reject(&log, io[i].cmd.topic(), "unreadable", &e.to_string()),
+                },
+                _ = graph.changed() => {
+                    for (i, admit) in gate.release(&graph) {
+                        take_cmd(&io[i], admit, k, lockstep, &mut cmds[i], &mut rejections, &log);
                     }
                 }
             }
@@ -240,6 +260,8 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             }
         }
         sim.advance(&rates);
+        k_done = Some(k);
+        reporter.publish_if_due(&rejections, k_done).await?;
         let f = sim.frame(&layers);
         metrics.add(&f);
         frames.push(f);
@@ -251,7 +273,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             {
                 // The launcher reads this pipe; it is gone, and so is its SIGINT.
                 ros_warn!(log, "stdout closed (the launcher is gone): stopping");
-                return finish(node, io).await;
+                return finish(node, io, graph, reporter.finish(&rejections, k_done, &log)).await;
             }
         }
     }
@@ -273,6 +295,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             wall_s,
             metrics: m,
             frames,
+            lost_nodes: Vec::new(),
         }
         .write(std::path::Path::new(path))?;
     }
@@ -288,7 +311,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
         // Let reliable writers deliver the last samples before the participant goes.
         None => tokio::time::sleep(Duration::from_millis(200)).await,
     }
-    finish(node, io).await
+    finish(node, io, graph, reporter.finish(&rejections, k_done, &log)).await
 }
 
 /// The simulator's side of the recorder handshake ([`RECORDING`], [`RECORDED`]).
@@ -345,18 +368,61 @@ impl RecorderHandshake {
     }
 }
 
-async fn finish(node: RosNode<SimNodeParams>, io: Vec<UavIo>) -> Result<()> {
+async fn finish(
+    node: RosNode<SimNodeParams>,
+    io: Vec<UavIo>,
+    graph: WriterNames,
+    report: impl std::future::Future<Output = ()>,
+) -> Result<()> {
+    report.await;
     hcas_ros::logging::shutting_down();
     drop(io);
+    graph.close().await;
     node.shutdown().await;
     Ok(())
 }
 
-/// The next command from any UAV: (UAV index, message). Cancel-safe (each
-/// subscription's `recv` is).
-async fn recv_any(io: &[UavIo]) -> (usize, Result<msg::HeadingRateCommand, hcas_ros::RosError>) {
-    let (m, i, _) = futures::future::select_all(io.iter().map(|u| Box::pin(u.cmd.recv()))).await;
+/// The next command from any UAV: (UAV index, message and its DDS metadata).
+/// Cancel-safe (each subscription's `recv_with_info` is).
+async fn recv_any(
+    io: &[UavIo],
+) -> (
+    usize,
+    Result<(msg::HeadingRateCommand, MessageInfo), hcas_ros::RosError>,
+) {
+    let (m, i, _) =
+        futures::future::select_all(io.iter().map(|u| Box::pin(u.cmd.recv_with_info()))).await;
     (i, m)
+}
+
+/// Takes an admitted command of UAV `u` as its command of step k (`cmd`), or counts
+/// why not: from another node than its arbiter, a field the simulator cannot apply,
+/// another UAV's, or of another step (realtime takes the newest not later than k).
+fn take_cmd(
+    u: &UavIo,
+    admit: Admit<msg::HeadingRateCommand>,
+    k: u64,
+    lockstep: bool,
+    cmd: &mut Option<msg::HeadingRateCommand>,
+    rejections: &mut Rejections,
+    log: &hcas_ros::Logger,
+) {
+    let topic = u.cmd.topic();
+    let m = match admit {
+        Admit::Pass(m) | Admit::Adopted(m, _) => m,
+        Admit::Foreign { writer, owner } => {
+            let detail = format!("published by {writer}, not by its owner {owner}");
+            return rejections.reject(log, topic, FOREIGN_WRITER, &detail);
+        }
+        Admit::Held => return,
+    };
+    if let Err(e) = validate::command(&m) {
+        rejections.reject(log, topic, "invalid field", &e.to_string());
+    } else if m.uav_id != u.id {
+        rejections.reject(log, topic, "wrong uav", &format!("uav_id {}", m.uav_id));
+    } else if m.step == k || (!lockstep && m.step <= k) {
+        *cmd = Some(m);
+    }
 }
 
 async fn publish_step(
@@ -424,8 +490,15 @@ async fn publish_viz(
     // Reference paths: the newest of each UAV, sent again only when it changed.
     for (u, known) in io.iter().zip(references.iter_mut()) {
         let mut newest = None;
-        while let Some(m) = u.reference.try_recv()? {
-            newest = Some(m);
+        loop {
+            match u.reference.try_recv() {
+                Ok(Some(m)) if validate::reference_path(&m).is_ok() && m.uav_id == u.id => {
+                    newest = Some(m)
+                }
+                // Drawn only: a path that a node could not use is not drawn either.
+                Ok(Some(_)) | Err(_) => {}
+                Ok(None) => break,
+            }
         }
         if let Some(m) = newest {
             if known.as_ref().is_none_or(|r| r.revision != m.revision) {

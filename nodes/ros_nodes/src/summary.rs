@@ -2,7 +2,8 @@
 //! `summary_file`), which `hcas launch` reads to print the metrics table: the
 //! metrics computed by the same [`hcas_core::metrics`] code as in-process runs,
 //! from the simulator's ground truth and the layer of each applied command, and
-//! the ground-truth frames of every step.
+//! the ground-truth frames of every step; the launcher adds the nodes lost in a
+//! realtime run.
 
 use std::path::Path;
 
@@ -23,6 +24,9 @@ pub struct RunSummary {
     pub metrics: RunMetrics,
     /// Frames k = 0..=steps.
     pub frames: Vec<TruthFrame>,
+    /// Nodes that exited before the run ended (realtime; set by the launcher).
+    #[serde(default)]
+    pub lost_nodes: Vec<crate::launch::LostNode>,
 }
 
 impl RunSummary {

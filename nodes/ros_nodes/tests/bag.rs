@@ -199,6 +199,7 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
             },
             type_name: hcas_bag::known_type(&c.type_name).unwrap().type_name,
             offered: c.qos().unwrap()[0],
+            per_step: true,
         })
         .collect();
     let out = dir.join("rerecorded.mcap");

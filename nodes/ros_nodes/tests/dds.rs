@@ -100,8 +100,8 @@ async fn a_layer_node_paused_for_5_s_mid_run_changes_nothing() {
     let pid = l
         .nodes
         .iter()
-        .find(|(name, _)| name == "/uav2/dmpc_controller")
-        .and_then(|(_, child)| child.id())
+        .find(|n| n.fqn == "/uav2/dmpc_controller")
+        .and_then(|n| n.child.id())
         .expect("/uav2/dmpc_controller runs") as libc::pid_t;
     let step = Arc::new(AtomicU64::new(0));
     let seen = Arc::clone(&step);
@@ -300,6 +300,117 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
     node.shutdown().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn foreign_writers_of_valid_messages_change_nothing_and_are_counted() {
+    const DOMAIN: u16 = 46;
+    const STEPS: u64 = 150;
+    let cfg = config("params/scenarios/paper.yaml", DOMAIN, STEPS, "foreign");
+    // A node that is not the owner of any of these topics publishing, a few steps
+    // ahead, messages each owner could have sent: full turns for UAV 1 from its DMPC
+    // layer and its arbiter, an intent "from UAV 3" turning through the fleet, and a
+    // sample of another type (bytes that do not decode as a command).
+    let mut node = test_node("foreign", DOMAIN);
+    let dmpc = node
+        .publisher::<HeadingRateCommand>("/uav1/cmd/dmpc", 10)
+        .unwrap();
+    let cmd = node
+        .publisher::<HeadingRateCommand>("/uav1/cmd", 10)
+        .unwrap();
+    let intent = node.publisher::<Intent>("/fleet/intent", 30).unwrap();
+    let garbage = node
+        .publisher::<hcas_msgs::std_msgs::msg::Header>("/uav1/cmd/reactive", 10)
+        .unwrap();
+    let step = Arc::new(AtomicU64::new(0));
+    let seen = Arc::clone(&step);
+    let foreign = tokio::spawn(async move {
+        let mut sent = 0u64;
+        loop {
+            let now = seen.load(Ordering::Relaxed);
+            for k in now..now + 5 {
+                let turn = |layer| HeadingRateCommand {
+                    uav_id: 1,
+                    step: k,
+                    layer,
+                    heading_rate: 0.6,
+                    valid: true,
+                    ..Default::default()
+                };
+                let mut fake = Intent {
+                    uav_id: 3,
+                    step: k,
+                    dt: 0.1,
+                    ..Default::default()
+                };
+                fake.predicted = (0..20)
+                    .map(|i| State2D {
+                        x: 100.0 + 2.5 * f64::from(i),
+                        y: 0.0,
+                        heading: 0.0,
+                    })
+                    .collect();
+                let _ = dmpc.publish_async(turn(HeadingRateCommand::DMPC)).await;
+                let _ = cmd.publish_async(turn(HeadingRateCommand::TRACK)).await;
+                let _ = intent.publish_async(fake).await;
+                let _ = garbage.publish_async(Default::default()).await;
+                sent += 4;
+            }
+            if now >= STEPS {
+                return sent;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    });
+    let bag_dir = cfg.work_dir.join("bags");
+    let l = launch::start_recorded(&cfg, &bag_dir).unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let (dds, bag) = tokio::time::timeout(
+        Duration::from_secs(300),
+        l.wait_recorded(|k| step.store(k, Ordering::Relaxed)),
+    )
+    .await
+    .expect("the launch did not finish within 300 s")
+    .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    step.store(STEPS, Ordering::Relaxed);
+    assert!(foreign.await.unwrap() > 0);
+    let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    assert_same_run(&dds, &local);
+    // Each owner's readers said what they dropped, and the bag holds it.
+    let bag = hcas_bag::Bag::open(&bag.expect("recorded").path).unwrap();
+    let nodes = hcas_ros_nodes::diagnostics::bag_rejections(&bag)
+        .unwrap()
+        .expect("the bag has /diagnostics");
+    let count = |node: &str, topic: &str, reason: &str| {
+        nodes
+            .iter()
+            .filter(|n| n.node == node)
+            .flat_map(|n| n.counts.iter())
+            .filter(|(t, r, _)| t == topic && r == reason)
+            .map(|(_, _, c)| *c)
+            .sum::<u64>()
+    };
+    assert_eq!(nodes.len(), 26, "every node reports: {nodes:?}");
+    assert!(
+        count("/uav1/arbiter", "/uav1/cmd/dmpc", "foreign writer") > 0,
+        "{nodes:?}"
+    );
+    assert!(
+        count("/uav1/arbiter", "/uav1/cmd/reactive", "unreadable") > 0,
+        "{nodes:?}"
+    );
+    assert!(
+        count("/sensing_sim", "/uav1/cmd", "foreign writer") > 0,
+        "{nodes:?}"
+    );
+    for i in 1..=5 {
+        let node = format!("/uav{i}/conflict_detector");
+        assert!(
+            count(&node, "/fleet/intent", "foreign writer") > 0,
+            "{node}: {nodes:?}"
+        );
+    }
+    node.shutdown().await;
+}
+
 /// The heading rate the replacement inner layer commands (no layer of ours gives it).
 const SWAPPED_RATE: f64 = 0.4321;
 
@@ -391,8 +502,8 @@ async fn realtime_arbiter_falls_back_when_the_dmpc_dies() {
     let dmpc = l
         .nodes
         .iter_mut()
-        .find(|(n, _)| n == "/uav1/dmpc_controller")
-        .map(|(_, c)| c.id().unwrap())
+        .find(|n| n.fqn == "/uav1/dmpc_controller")
+        .map(|n| n.child.id().unwrap())
         .unwrap();
     let mut arrivals: Vec<(Instant, HeadingRateCommand)> = Vec::new();
     let mut killed_at = None;
@@ -454,6 +565,93 @@ async fn realtime_arbiter_falls_back_when_the_dmpc_dies() {
         summary.metrics
     );
     assert_eq!(summary.metrics.failures, 0);
+    // The launcher saw it go within a period or two, and says so.
+    let [lost] = &summary.lost_nodes[..] else {
+        panic!("lost nodes: {:?}", summary.lost_nodes)
+    };
+    assert_eq!(lost.node, "/uav1/dmpc_controller");
+    assert!(
+        lost.status.contains("SIGKILL") || lost.status.contains('9'),
+        "{lost:?}"
+    );
+    assert!(
+        (k_kill..=k_kill + 3).contains(&lost.lost_at_step),
+        "killed at step {k_kill}, seen gone at {}",
+        lost.lost_at_step
+    );
+    assert_eq!(lost.respawned_at_step, None);
+    assert_eq!(lost.steps_without, STEPS - lost.lost_at_step);
     drop(cmds);
+    watcher.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn realtime_respawn_restarts_a_dead_node_and_it_rejoins() {
+    const DOMAIN: u16 = 47;
+    const STEPS: u64 = 250;
+    let mut cfg = config(
+        "tests/scenarios/head_on_pair.yaml",
+        DOMAIN,
+        STEPS,
+        "respawn",
+    );
+    cfg.overrides = vec![(
+        "stepping.mode".into(),
+        ParamValue::String("realtime".into()),
+    )];
+    cfg.respawn = true;
+    let mut watcher = test_node("dmpc_watch", DOMAIN);
+    let dmpc_out = watcher
+        .subscription::<HeadingRateCommand>("/uav1/cmd/dmpc", 50)
+        .unwrap();
+    let l = launch::start(&cfg).unwrap();
+    let pid = l
+        .nodes
+        .iter()
+        .find(|n| n.fqn == "/uav1/dmpc_controller")
+        .and_then(|n| n.child.id())
+        .unwrap();
+    let run = tokio::spawn(async move { l.wait(|_| {}).await });
+    let mut killed_at = None;
+    let mut after_kill: Vec<u64> = Vec::new();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(STEPS / 10 + 20) {
+        match tokio::time::timeout(Duration::from_millis(500), dmpc_out.recv()).await {
+            Ok(Ok(m)) => match killed_at {
+                None if m.step >= 50 => {
+                    // SAFETY: kill(2) on our child's pid.
+                    unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) };
+                    killed_at = Some(m.step);
+                }
+                Some(_) => after_kill.push(m.step),
+                None => {}
+            },
+            Ok(Err(e)) => panic!("{e}"),
+            Err(_) if run.is_finished() => break,
+            Err(_) => {}
+        }
+    }
+    let summary = tokio::time::timeout(Duration::from_secs(120), run)
+        .await
+        .expect("the launch did not end within 120 s of the watch")
+        .unwrap()
+        .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let k_kill = killed_at.expect("the run reached step 50");
+    let [lost] = &summary.lost_nodes[..] else {
+        panic!("lost nodes: {:?}", summary.lost_nodes)
+    };
+    let back = lost.respawned_at_step.expect("respawned");
+    assert!(
+        back > k_kill && back < k_kill + 40,
+        "killed at {k_kill}, back at {back}"
+    );
+    assert_eq!(lost.steps_without, back - lost.lost_at_step);
+    // The new process answers again, steps after its start.
+    assert!(
+        after_kill.iter().filter(|&&k| k > back + 10).count() > 50,
+        "DMPC answers after the respawn at step {back}: {after_kill:?}"
+    );
+    drop(dmpc_out);
     watcher.shutdown().await;
 }

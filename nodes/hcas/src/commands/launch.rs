@@ -5,7 +5,8 @@ use std::os::unix::process::CommandExt;
 use anyhow::{Context, Result};
 use hcas_core::params::ParamValue;
 use hcas_experiment::table;
-use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
+use hcas_ros_nodes::diagnostics;
+use hcas_ros_nodes::launch::{self, LaunchConfig, LostNode, NodeProgram};
 
 use crate::cli::{progress_bar, LaunchArgs};
 
@@ -80,6 +81,7 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         domain_id: None,
         log_level: a.log_level,
         work_dir: work_dir.clone(),
+        respawn: a.respawn,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -130,6 +132,15 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         summary.write(&path)?;
         println!("\nsummary written to {}", path.display());
     }
+    if let Some(b) = &bag {
+        let bag_file = hcas_bag::Bag::open(&b.path)?;
+        if let Some(nodes) = diagnostics::bag_rejections(&bag_file)? {
+            print!("\n{}", diagnostics::rejections_table(&nodes));
+        }
+    }
+    if !summary.lost_nodes.is_empty() {
+        print!("\n{}", lost_table(&summary.lost_nodes));
+    }
     if let Some(b) = bag {
         println!(
             "\nbag written to {} ({} messages, {} chunks)",
@@ -138,5 +149,33 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
             b.chunks
         );
     }
+    if !summary.lost_nodes.is_empty() {
+        let names: Vec<&str> = summary.lost_nodes.iter().map(|l| l.node.as_str()).collect();
+        anyhow::bail!(
+            "{} node(s) exited before the run ended ({}): the figures above are of a fleet \
+             that flew without them",
+            names.len(),
+            names.join(", ")
+        );
+    }
     Ok(())
+}
+
+/// The nodes a realtime run lost, when, and for how long.
+fn lost_table(lost: &[LostNode]) -> String {
+    let mut out = String::from(
+        "| Node lost | Exit | At step | Respawned at step | Steps without it |\n|---|---|---|---|---|\n",
+    );
+    for l in lost {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} |\n",
+            l.node,
+            l.status,
+            l.lost_at_step,
+            l.respawned_at_step
+                .map_or_else(|| "not respawned".to_string(), |k| k.to_string()),
+            l.steps_without
+        ));
+    }
+    out
 }

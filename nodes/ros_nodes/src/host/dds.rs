@@ -6,16 +6,20 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use futures::future::BoxFuture;
 use hcas_msgs::RosMessage;
-use hcas_ros::{ros_warn, Publisher, RosNode, Subscription};
+use hcas_ros::ros2_client::gid::Gid;
+use hcas_ros::{ros_info, ros_warn, Logger, Publisher, RosNode, Subscription, WriterNames};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 use super::{stepping, Inbox, Offer, StepNode, UavNodeParams};
+use crate::boundary::{Admit, Gate, Rejections, FOREIGN_WRITER, UNIDENTIFIED_WRITER};
+use crate::diagnostics::Reporter;
 use crate::messages::{with_type, Message, Stamped, TypeVisitor};
+use crate::writers::Writers;
 
-/// What a subscription forwards to the step loop: input index and message, or why
-/// a sample could not be read.
-type Arrival = (usize, Result<Message, String>);
+/// What a subscription forwards to the step loop: input index and message with its
+/// writer's GID, or why a sample could not be read.
+type Arrival = (usize, Result<(Message, Gid), String>);
 
 trait Forward: Send + Sync {
     fn topic(&self) -> &str;
@@ -36,8 +40,8 @@ impl<M: RosMessage + Stamped> Forward for Subscription<M> {
         let sub = Arc::new(*self);
         tokio::spawn(async move {
             loop {
-                let arrival = match sub.recv().await {
-                    Ok(m) => Ok(Arc::new(m) as Message),
+                let arrival = match sub.recv_with_info().await {
+                    Ok((m, info)) => Ok((Arc::new(m) as Message, info.publisher_gid())),
                     Err(e) => Err(e.to_string()),
                 };
                 let failed = arrival.is_err();
@@ -110,37 +114,6 @@ impl<P: Send + Sync + 'static> TypeVisitor for Create<'_, P, Box<dyn Publish>> {
     }
 }
 
-/// Rejected messages counted by topic and reason. A warning is due at the 1st, 10th,
-/// 100th, … of each (so a flood cannot flood the log).
-#[derive(Debug, Default)]
-struct Rejections {
-    counts: std::collections::BTreeMap<(String, &'static str), u64>,
-}
-
-impl Rejections {
-    /// Counts one; the count so far when a warning is due.
-    fn count(&mut self, topic: &str, reason: &'static str) -> Option<u64> {
-        let n = self.counts.entry((topic.to_string(), reason)).or_default();
-        *n += 1;
-        let mut due = 1;
-        while due < *n {
-            due = due.saturating_mul(10);
-        }
-        (due == *n).then_some(*n)
-    }
-
-    /// `topic reason ×n, …`, or `None` when nothing was rejected.
-    fn summary(&self) -> Option<String> {
-        (!self.counts.is_empty()).then(|| {
-            self.counts
-                .iter()
-                .map(|((t, r), n)| format!("{t} {r} ×{n}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        })
-    }
-}
-
 /// Publishes `outputs` on their publishers (`pubs`, by output index of `spec`).
 async fn publish_all(
     spec: &super::NodeSpec,
@@ -201,6 +174,10 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
             .with_context(|| format!("publish on {}", output.topic))?;
         pubs.push(p);
     }
+    let writers = Writers::new(&names, &common.fleet, &node.ros_args().remaps)
+        .with_context(|| format!("{}: resolve the owners of its inputs", spec.name))?;
+    let mut graph = WriterNames::start(&mut node)?;
+    let mut gate = Gate::new(writers);
     let mut inbox = Inbox::new(
         spec,
         stepping(common),
@@ -212,6 +189,8 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
     let shutdown = node.shutdown_signal();
     let fqn = node.fully_qualified_name().to_string();
     let mut rejections = Rejections::default();
+    let mut reporter = Reporter::new(&mut node, common.vehicle.period_s)?;
+    let mut last_done: Option<u64> = None;
     let result: Result<()> = async {
         loop {
             while let Some(k) = inbox.ready(Instant::now()) {
@@ -220,35 +199,32 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
                     .with_context(|| format!("{fqn}: step {k}"))?;
                 publish_all(spec, &pubs, outputs.iter().cloned()).await?;
                 inbox.done(k, outputs, Instant::now());
+                last_done = Some(k);
             }
+            reporter.publish_if_due(&rejections, last_done).await?;
             let timeout = inbox.timeout_at().map(tokio::time::Instant::from_std);
             let deadline = inbox.realtime_deadline_at().map(tokio::time::Instant::from_std);
+            let report = reporter.next_at(&rejections).map(tokio::time::Instant::from_std);
             tokio::select! {
+                _ = tokio::time::sleep_until(report.unwrap_or_else(tokio::time::Instant::now)), if report.is_some() => {}
                 _ = shutdown.wait() => return Ok(()),
                 a = rx.recv() => match a {
-                    Some((i, Ok(m))) => match inbox.offer(i, m, Instant::now()) {
-                        Offer::Resend(step) => publish_all(spec, &pubs, inbox.resend(step)).await?,
-                        offer => {
-                            if let Some(reason) = offer.rejection() {
-                                let detail = match &offer {
-                                    Offer::Invalid(e) => e.to_string(),
-                                    Offer::WrongUav(id) => format!("uav_id {id}"),
-                                    Offer::TooFarAhead(k) => format!("step {k}"),
-                                    _ => String::new(),
-                                };
-                                if let Some(n) = rejections.count(inbox.name(i), reason) {
-                                    ros_warn!(log, "{}: message rejected ({reason}: {detail}); {n} so far", inbox.name(i));
-                                }
-                            }
+                    Some((i, Ok((m, writer)))) => {
+                        let uav_id = m.step_key().map_or(0, |k| k.uav_id);
+                        let (admit, pushed_out) = gate.admit(&graph, i, uav_id, writer, m);
+                        if let Some(j) = pushed_out {
+                            rejections.reject(&log, inbox.name(j), UNIDENTIFIED_WRITER, "its writer is named by no node of the graph");
                         }
-                    },
-                    Some((i, Err(e))) => {
-                        if let Some(n) = rejections.count(inbox.name(i), "unreadable") {
-                            ros_warn!(log, "{}: sample dropped, unreadable: {e}; {n} so far", inbox.name(i));
-                        }
+                        take(spec, &pubs, &mut inbox, &mut rejections, &log, i, admit).await?;
                     }
+                    Some((i, Err(e))) => rejections.reject(&log, inbox.name(i), "unreadable", &e),
                     None => return Ok(()),
                 },
+                _ = graph.changed() => {
+                    for (i, admit) in gate.release(&graph) {
+                        take(spec, &pubs, &mut inbox, &mut rejections, &log, i, admit).await?;
+                    }
+                }
                 _ = tokio::time::sleep_until(deadline.unwrap_or_else(tokio::time::Instant::now)), if deadline.is_some() => {}
                 _ = tokio::time::sleep_until(timeout.unwrap_or_else(tokio::time::Instant::now)), if timeout.is_some() => {
                     return Err(inbox.timeout_error(&fqn));
@@ -260,35 +236,59 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
     if let Some(w) = step_node.finish() {
         ros_warn!(log, "{w}");
     }
-    if let Some(summary) = rejections.summary() {
-        ros_warn!(log, "messages rejected: {summary}");
-    }
+    reporter.finish(&rejections, last_done, &log).await;
     hcas_ros::logging::shutting_down();
     for f in forwarders {
         f.abort();
         let _ = f.await;
     }
     drop(pubs);
+    graph.close().await;
     node.shutdown().await;
     result
 }
 
-#[cfg(test)]
-mod tests {
-    use super::Rejections;
-
-    #[test]
-    fn rejections_warn_at_the_first_tenth_and_hundredth_of_each() {
-        let mut r = Rejections::default();
-        let due: Vec<u64> = (0..150)
-            .filter_map(|_| r.count("/uav1/cmd/dmpc", "invalid field"))
-            .collect();
-        assert_eq!(due, vec![1, 10, 100]);
-        assert_eq!(r.count("/fleet/intent", "invalid field"), Some(1));
-        assert_eq!(
-            r.summary().unwrap(),
-            "/fleet/intent invalid field ×1, /uav1/cmd/dmpc invalid field ×150"
-        );
-        assert_eq!(Rejections::default().summary(), None);
+/// Offers an admitted sample of input `i` to the inbox, publishing the resend it may
+/// ask for, or counts why it is not used.
+async fn take(
+    spec: &super::NodeSpec,
+    pubs: &[Box<dyn Publish>],
+    inbox: &mut Inbox,
+    rejections: &mut Rejections,
+    log: &Logger,
+    i: usize,
+    admit: Admit<Message>,
+) -> Result<()> {
+    let m = match admit {
+        Admit::Pass(m) => m,
+        Admit::Adopted(m, writer) => {
+            ros_info!(
+                log,
+                "{}: no node of the fleet publishes it; {writer}, its first publisher, owns it",
+                inbox.name(i)
+            );
+            m
+        }
+        Admit::Foreign { writer, owner } => {
+            let detail = format!("published by {writer}, not by its owner {owner}");
+            rejections.reject(log, inbox.name(i), FOREIGN_WRITER, &detail);
+            return Ok(());
+        }
+        Admit::Held => return Ok(()),
+    };
+    match inbox.offer(i, m, Instant::now()) {
+        Offer::Resend(step) => publish_all(spec, pubs, inbox.resend(step)).await?,
+        offer => {
+            if let Some(reason) = offer.rejection() {
+                let detail = match &offer {
+                    Offer::Invalid(e) => e.to_string(),
+                    Offer::WrongUav(id) => format!("uav_id {id}"),
+                    Offer::TooFarAhead(k) => format!("step {k}"),
+                    _ => String::new(),
+                };
+                rejections.reject(log, inbox.name(i), reason, &detail);
+            }
+        }
     }
+    Ok(())
 }
