@@ -17,7 +17,10 @@ use hcas_core::params::{ParamError, ParamFile, ParamSet, ParamValue};
 use hcas_core::scenario::Scenario;
 use hcas_core::Layer;
 use hcas_experiment::{run, RunConfig};
-use hcas_msgs::msg::{ConflictStatus, HeadingRateCommand, Intent, State2D, UavState};
+use hcas_msgs::msg::{
+    Conflict, ConflictStatus, HeadingRateCommand, Intent, Obstacle, ObstacleArray, ReferencePath,
+    State2D, UavState,
+};
 use hcas_ros::{Network, RosNode};
 use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
 use hcas_ros_nodes::summary::RunSummary;
@@ -216,9 +219,11 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
     const DOMAIN: u16 = 45;
     const STEPS: u64 = 150;
     let cfg = config("params/scenarios/paper.yaml", DOMAIN, STEPS, "hostile");
-    // A foreign node publishing, a few steps ahead of the run, messages no node may
-    // use: a NaN command marked valid, an unknown layer, a state at NaN, an intent
-    // "from UAV 3" with an infinite prediction, a state of another UAV.
+    // A foreign node publishing, a few steps ahead of the run, on every kind of input
+    // topic, messages no node may use: a NaN command marked valid (on a layer's, the
+    // tracking and the applied command topics), an unknown layer, a state at NaN, a
+    // state of another UAV, an intent "from UAV 3" with an infinite prediction, an
+    // obstacle of NaN radius, a conflict in an unknown region, a path at 1e300 m.
     let mut node = test_node("hostile", DOMAIN);
     let dmpc = node
         .publisher::<HeadingRateCommand>("/uav1/cmd/dmpc", 10)
@@ -228,6 +233,21 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
         .unwrap();
     let state = node.publisher::<UavState>("/uav2/state", 10).unwrap();
     let intent = node.publisher::<Intent>("/fleet/intent", 30).unwrap();
+    let track = node
+        .publisher::<HeadingRateCommand>("/uav3/cmd/track", 10)
+        .unwrap();
+    let applied = node
+        .publisher::<HeadingRateCommand>("/uav4/cmd", 10)
+        .unwrap();
+    let detections = node
+        .publisher::<ObstacleArray>("/uav5/detections", 10)
+        .unwrap();
+    let conflicts = node
+        .publisher::<ConflictStatus>("/uav1/conflicts", 10)
+        .unwrap();
+    let reference = node
+        .publisher::<ReferencePath>("/uav2/reference_path", 10)
+        .unwrap();
     let step = Arc::new(AtomicU64::new(0));
     let seen = Arc::clone(&step);
     let hostile = tokio::spawn(async move {
@@ -274,12 +294,56 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
                     x: f64::INFINITY,
                     ..Default::default()
                 });
-                let _ = dmpc.publish_async(nan_cmd).await;
+                let mut nan_obstacle = ObstacleArray {
+                    uav_id: 5,
+                    step: k,
+                    ..Default::default()
+                };
+                nan_obstacle.obstacles.push(Obstacle {
+                    radius: f64::NAN,
+                    ..Default::default()
+                });
+                let bad_region = ConflictStatus {
+                    uav_id: 1,
+                    step: k,
+                    inner: true,
+                    conflicts: vec![Conflict {
+                        region: 7,
+                        ..Default::default()
+                    }],
+                    ..Default::default()
+                };
+                let mut huge_path = ReferencePath {
+                    uav_id: 2,
+                    step: k,
+                    spacing: 1e300,
+                    ..Default::default()
+                };
+                huge_path.points.push(State2D {
+                    x: 1e300,
+                    ..Default::default()
+                });
+                let _ = dmpc.publish_async(nan_cmd.clone()).await;
                 let _ = reactive.publish_async(bad_layer).await;
                 let _ = state.publish_async(nan_state).await;
                 let _ = state.publish_async(other_uav).await;
                 let _ = intent.publish_async(inf_intent).await;
-                sent += 5;
+                let _ = track
+                    .publish_async(HeadingRateCommand {
+                        uav_id: 3,
+                        ..nan_cmd.clone()
+                    })
+                    .await;
+                let _ = applied
+                    .publish_async(HeadingRateCommand {
+                        uav_id: 4,
+                        ..nan_cmd
+                    })
+                    .await;
+                let _ = detections.publish_async(nan_obstacle).await;
+                let _ = conflicts.publish_async(bad_region).await;
+                let _ = reference.publish_async(huge_path).await;
+                sent += 10;
             }
             if now >= STEPS {
                 return sent;
