@@ -30,6 +30,22 @@ pub enum PathError {
     NonFinite(usize),
     #[error("point {0} lies beyond {max:e} m of the origin", max = MAX_ABS_COORDINATE_M)]
     OutOfRange(usize),
+    #[error("{samples:.0} samples at a spacing of {spacing_m} m, more than {max} (a shorter path or a larger spacing)", max = MAX_SAMPLES)]
+    TooManySamples { samples: f64, spacing_m: f64 },
+}
+
+/// Most samples of a path (a rounded corner's arc drawn at a quarter of the spacing
+/// included): a `ReferencePath` message carries every sample, and a node refuses an
+/// array of more than 100,000 elements (`hcas_stack::validate::MAX_ELEMENTS`).
+pub const MAX_SAMPLES: usize = 100_000;
+
+/// `samples` (a count computed in f64) if within [`MAX_SAMPLES`].
+fn sample_count(samples: f64, spacing_m: f64) -> Result<usize, PathError> {
+    if samples.is_finite() && samples <= MAX_SAMPLES as f64 {
+        Ok(samples as usize)
+    } else {
+        Err(PathError::TooManySamples { samples, spacing_m })
+    }
 }
 
 /// Largest |x|, |y| of a path point \[m\] (10,000 km: beyond any scenario; the
@@ -101,7 +117,7 @@ impl ClosedPath {
             total += (pts[(i + 1) % n] - pts[i]).norm();
             cumulative.push(total);
         }
-        let count = (total / spacing_m).round().max(3.0) as usize;
+        let count = sample_count((total / spacing_m).round().max(3.0), spacing_m)?;
         let spacing = total / count as f64;
         let mut samples = Vec::with_capacity(count);
         let mut seg = 0;
@@ -135,6 +151,7 @@ impl ClosedPath {
             return Err(PathError::TooFewPoints(n));
         }
         let mut dense = Vec::new();
+        let mut arc_samples = 0.0;
         for i in 0..n {
             let prev = vertices[(i + n - 1) % n];
             let v = vertices[i];
@@ -160,7 +177,11 @@ impl ClosedPath {
             let left = Vector2::new(-d_in.y, d_in.x) * turn.signum();
             let centre = start + left * corner_radius_m;
             let a0 = (start - centre).y.atan2((start - centre).x);
-            let steps = ((turn.abs() * corner_radius_m / (spacing_m / 4.0)).ceil() as usize).max(2);
+            let steps = (turn.abs() * corner_radius_m / (spacing_m / 4.0))
+                .ceil()
+                .max(2.0);
+            arc_samples += steps;
+            let steps = sample_count(arc_samples, spacing_m / 4.0).map(|_| steps as usize)?;
             for k in 0..=steps {
                 let a = a0 + turn * k as f64 / steps as f64;
                 dense.push(centre + Vector2::new(a.cos(), a.sin()) * corner_radius_m);
@@ -184,6 +205,7 @@ impl ClosedPath {
             return Err(PathError::TooFewPoints(points.len()));
         }
         check_points(&points)?;
+        sample_count(points.len() as f64, spacing_m)?;
         Ok(Self::from_samples(points, spacing_m))
     }
 
@@ -293,6 +315,38 @@ impl ClosedPath {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn more_samples_than_a_message_carries_are_an_error_before_any_allocation() {
+        // A 10,000 km square at 1.9 m: 2·10⁷ samples (and a parry BVH over them).
+        let huge = [
+            Point2::new(-5e6, -5e6),
+            Point2::new(5e6, -5e6),
+            Point2::new(5e6, 5e6),
+            Point2::new(-5e6, 5e6),
+        ];
+        assert!(matches!(
+            ClosedPath::from_polygon(&huge, 1.9).unwrap_err(),
+            PathError::TooManySamples { .. }
+        ));
+        // Corner arcs drawn at a quarter of a 1 µm spacing.
+        let triangle = [
+            Point2::new(0.0, 0.0),
+            Point2::new(500.0, 0.0),
+            Point2::new(250.0, 430.0),
+        ];
+        let e = ClosedPath::rounded_polygon(&triangle, 60.0, 1e-6).unwrap_err();
+        assert!(e.to_string().contains("more than 100000"), "{e}");
+        let line: Vec<Point2<f64>> = (0..=MAX_SAMPLES)
+            .map(|i| Point2::new(i as f64, (i % 2) as f64))
+            .collect();
+        assert!(matches!(
+            ClosedPath::from_uniform_samples(line, 1.0).unwrap_err(),
+            PathError::TooManySamples { .. }
+        ));
+        // The same corners at V·T build.
+        ClosedPath::rounded_polygon(&triangle, 60.0, 1.9).unwrap();
+    }
 
     #[test]
     fn non_finite_or_far_points_are_errors_and_never_panic() {
