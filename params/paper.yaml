@@ -9,12 +9,12 @@
                                        # arbiter, and by path_planner and dmpc_controller (which layers exist)
     stepping:                          # how the DDS nodes step (the in-process runner is always lockstep)
       mode: lockstep                   # lockstep: each node waits for its inputs of step k | realtime: wall clock
-      timeout_s: 30.0                  # lockstep: an input missing this long is an error naming node, topic, step; at start (both modes) sensing_sim's wait for the arbiters and the recorder [s]
-      deadline_s: 0.05                 # realtime: the arbiter publishes cmd this long after state(k), with what answered [s]
+      timeout_s: 30.0                  # lockstep: an input missing this long is an error naming node, topic, step; at start (both modes) sensing_sim's wait for the arbiters and the recorder [s], at most 3600
+      deadline_s: 0.05                 # realtime: the arbiter publishes cmd this long after state(k), with what answered [s], at most 3600
       wait_for_recorder: false         # sensing_sim starts once the recorder subscribed /hcas/recording and exits once it answered the end on /hcas/recorded (hcas launch sets it when recording)
     uav:
       speed_m_s: 19.0                  # V, constant cruise speed [m/s], in [1, 1000]
-      max_heading_rate_rad_s: 0.6      # ω_max, |u| bound [rad/s]
+      max_heading_rate_rad_s: 0.6      # ω_max, |u| bound [rad/s], at most 100 (a node refuses a faster rate)
     perception:                        # what the layers act on from the sensor (choice)
       coast_time_s: 1.0                # a missed object is kept this long, coasted at its last velocity [s]
     regions:
@@ -41,7 +41,7 @@
   ros__parameters:
     path_planner:                      # outer layer: sub-targets + cubic B-spline replanning (all choices; see nodes/path_planner/src/replan.rs)
       path_margin_m: 5.0               # blocking: an obstacle's surface within R_s + this of the path ahead [m]
-      check_length_m: 200.0            # reference path ahead checked for blocking (> R_d + radius) [m]
+      check_length_m: 200.0            # reference path ahead checked for blocking (> R_d + radius) [m], at most 100000
       clearance_margin_m: 6.0         # a replanned spline keeps surface distance ≥ R_s + this (> path_margin_m) [m]
       subtarget_standoff_m: 1.0        # sub-target circle radius beyond R_s + clearance margin (+ obstacle radius) [m]
       min_subtarget_lead_m: 30.0       # sub-targets less than this ahead of the UAV (station along the path) are dropped [m]
@@ -54,7 +54,7 @@
       stretch_attempts: 3              # stretches tried per standoff
       sample_step_m: 0.25              # spline sampling (parameter step) for the checks and the resampled path [m], in [0.01, 100]
       abandon_distance_m: 40.0         # a detour the UAV is farther than this from is abandoned (another layer took it away) [m]
-      retry_interval_s: 1.0            # a failed replan is retried after this (sooner if the blockers change) [s]
+      retry_interval_s: 1.0            # a failed replan is retried after this (sooner if the blockers change) [s], at most 600
 
 /**/dmpc_controller:
   ros__parameters:
@@ -87,7 +87,7 @@
     conflict_detector:                 # conflict detection by motion prediction (choices)
       inner_radius_m: 70.0             # the method's R_i: Ω_i = (R_s, this] → reactive_guard, Ω_m = (this, R_m] (empty at 70: the DMPC keeps moving conflicts from Ω_o and the early range); the paper's 55 m (regions.radius_inner_m) stays the sensing bands' [m]
       neighbour_inner_radius_m: 90.0   # a neighbour UAV out to this range whose plan in force fails (≤ R_s + plan_margin_m) is an Ω_i conflict too: a DMPC pair taking opposite sides goes to the reactive layer before 70 m is too late (= inner_radius_m: off) [m]
-      warning_time_s: 5.0              # τ_w: a collision predicted within τ_w is a conflict [s]
+      warning_time_s: 5.0              # τ_w: a collision predicted within τ_w is a conflict [s], at most 600 (the roll-out is τ_w/T steps)
       conflict_margin_m: 5.0           # predicted separation ≤ R_s + this is a conflict (Ω_o, Ω_m, tracking) [m]
       plan_margin_m: 1.0               # Ω_i, judged on the plan in force: ≤ R_s + this is a conflict (< the DMPC margin) [m]
       path_margin_m: 5.0               # outer flag: a static obstacle within R_s + this of the path ahead [m]
@@ -103,5 +103,5 @@
       gain_per_s: 2.0                  # k_ψ: saturates at ω_max unless near tangency (0.76 = ω_max/(π/4) never saturates; measured worse) [1/s]
       head_on_tolerance_rad: 0.1       # |θ| below this is dead ahead: both turn right (0.02 let the two UAVs of a near head-on pair, whose θ differ slightly, turn opposite ways round) [rad]
       lookahead_s: 5.0                 # candidate manoeuvres are scored against every known object this far ahead [s], at most 600
-      hold_step_s: 0.5                 # candidates turn at ±ω_max or ±ω_max/2 for multiples of this, then fly straight [s]
+      hold_step_s: 0.5                 # candidates turn at ±ω_max or ±ω_max/2 for multiples of this, then fly straight [s], at most 600
       safe_margin_m: 10.0              # a candidate keeping R_s + this from everything is safe; the law's is kept while safe [m]

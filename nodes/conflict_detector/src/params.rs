@@ -66,7 +66,7 @@ impl DetectorParams {
         Ok(Self {
             inner_radius_m,
             neighbour_inner_radius_m,
-            warning_time_s: p.positive("conflict_detector.warning_time_s", "s")?,
+            warning_time_s: p.positive_at_most("conflict_detector.warning_time_s", "s", 600.0)?,
             conflict_margin_m: p.non_negative("conflict_detector.conflict_margin_m", "m")?,
             plan_margin_m: p.non_negative("conflict_detector.plan_margin_m", "m")?,
             path_margin_m: p.non_negative("conflict_detector.path_margin_m", "m")?,

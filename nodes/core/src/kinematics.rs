@@ -114,7 +114,11 @@ impl VehicleParams {
     pub fn from_params(p: &crate::params::ParamSet) -> Result<Self, crate::params::ParamError> {
         Ok(Self {
             speed_m_s: p.in_range("uav.speed_m_s", "m/s", 1.0, 1000.0)?,
-            max_heading_rate_rad_s: p.positive("uav.max_heading_rate_rad_s", "rad/s")?,
+            max_heading_rate_rad_s: p.positive_at_most(
+                "uav.max_heading_rate_rad_s",
+                "rad/s",
+                100.0,
+            )?,
             period_s: p.in_range("period_s", "s", 0.001, 10.0)?,
         })
     }

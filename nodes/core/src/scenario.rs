@@ -23,6 +23,13 @@
 //! Dynamic obstacles reflect off the arena's border (the velocity component
 //! normal to the wall flips), so they keep crossing the paths for the whole run.
 //! Ids are unique across UAVs and obstacles.
+//!
+//! Bounds, each a named error beyond it: `steps` in [1, [`MAX_STEPS`]]; 1 to
+//! [`MAX_UAVS`] UAVs; at most [`MAX_OBSTACLES`] static and as many dynamic obstacles;
+//! every coordinate, radius and separation within [`MAX_ABS_COORDINATE_M`] (10,000 km);
+//! obstacle speeds up to [`MAX_OBSTACLE_SPEED_M_S`]; heading noise up to
+//! [`MAX_HEADING_NOISE_RAD_PER_SQRT_S`]; a path of at most
+//! [`crate::path::MAX_SAMPLES`] samples.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -31,7 +38,7 @@ use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::VehicleParams;
-use crate::path::ClosedPath;
+use crate::path::{ClosedPath, MAX_ABS_COORDINATE_M};
 
 /// An error in a scenario file, naming the file and the key.
 #[derive(Debug, thiserror::Error)]
@@ -303,41 +310,94 @@ fn finite(key: &str, values: &[f64]) -> Result<(), Invalid> {
     }
 }
 
+/// Finite coordinates within [`MAX_ABS_COORDINATE_M`] of the origin.
+fn coordinates(key: &str, values: &[f64]) -> Result<(), Invalid> {
+    finite(key, values)?;
+    match values.iter().find(|v| v.abs() > MAX_ABS_COORDINATE_M) {
+        None => Ok(()),
+        Some(v) => Err((
+            key.into(),
+            format!("expected coordinates within ±{MAX_ABS_COORDINATE_M:e} m, found {v}"),
+        )),
+    }
+}
+
 fn positive(key: &str, v: f64, unit: &str) -> Result<(), Invalid> {
-    if v.is_finite() && v > 0.0 {
+    positive_at_most(key, v, unit, MAX_ABS_COORDINATE_M)
+}
+
+/// A number in (0, `max`].
+fn positive_at_most(key: &str, v: f64, unit: &str, max: f64) -> Result<(), Invalid> {
+    if v.is_finite() && v > 0.0 && v <= max {
         Ok(())
     } else {
         Err((
             key.into(),
-            format!("expected a number > 0 [{unit}], found {v}"),
+            format!("expected a number > 0 and ≤ {max:e} [{unit}], found {v}"),
         ))
     }
 }
 
-fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), Invalid> {
-    if v.is_finite() && v >= 0.0 {
+/// A number in [0, `max`].
+fn non_negative(key: &str, v: f64, unit: &str, max: f64) -> Result<(), Invalid> {
+    if v.is_finite() && v >= 0.0 && v <= max {
         Ok(())
     } else {
         Err((
             key.into(),
-            format!("expected a number ≥ 0 [{unit}], found {v}"),
+            format!("expected a number ≥ 0 and ≤ {max:e} [{unit}], found {v}"),
         ))
     }
 }
+
+/// Most steps of a run: 10⁶ (28 h at T = 0.1 s). A run's bag takes about 37 kB a step
+/// for the paper's five UAVs (37 GB at the bound), and a report holds every frame.
+pub const MAX_STEPS: u64 = 1_000_000;
+/// Most UAVs: each runs five nodes (500 processes at the bound), and every UAV's
+/// intent reaches every other each step.
+pub const MAX_UAVS: usize = 100;
+/// Most static, and most dynamic, obstacles: `/world/truth` carries every object in one
+/// message, and a node refuses an array of more than 100,000 elements.
+pub const MAX_OBSTACLES: usize = 10_000;
+/// Largest speed of a dynamic obstacle \[m/s\] (a node refuses a faster object).
+pub const MAX_OBSTACLE_SPEED_M_S: f64 = 1000.0;
+/// Largest heading noise of a random walk \[rad/√s\]: at the bound the heading's
+/// standard deviation over T = 0.1 s is 32 rad, a uniformly random heading already.
+pub const MAX_HEADING_NOISE_RAD_PER_SQRT_S: f64 = 100.0;
 
 /// Most draws per placed object: past it the placement is reported impossible (a
 /// larger count only makes a hopeless placement hang).
 pub const MAX_PLACEMENT_ATTEMPTS: u32 = 1_000_000;
 
 fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
-    if s.steps == 0 {
-        return Err(("steps".into(), "expected a step count ≥ 1".into()));
+    if !(1..=MAX_STEPS).contains(&s.steps) {
+        return Err((
+            "steps".into(),
+            format!(
+                "expected a step count in [1, {MAX_STEPS}], found {}",
+                s.steps
+            ),
+        ));
     }
-    if s.uavs.is_empty() {
-        return Err(("uavs".into(), "expected at least one UAV".into()));
+    if s.uavs.is_empty() || s.uavs.len() > MAX_UAVS {
+        return Err((
+            "uavs".into(),
+            format!("expected 1 to {MAX_UAVS} UAVs, found {}", s.uavs.len()),
+        ));
+    }
+    for (key, n) in [
+        ("static_obstacles", s.static_obstacles.len()),
+        ("dynamic_obstacles", s.dynamic_obstacles.len()),
+    ] {
+        if n > MAX_OBSTACLES {
+            return Err((
+                key.into(),
+                format!("expected at most {MAX_OBSTACLES} obstacles, found {n}"),
+            ));
+        }
     }
     let a = &s.arena_m;
-    finite("arena_m", &[a.x_min, a.x_max, a.y_min, a.y_max])?;
+    coordinates("arena_m", &[a.x_min, a.x_max, a.y_min, a.y_max])?;
     if a.x_min >= a.x_max || a.y_min >= a.y_max {
         return Err((
             "arena_m".into(),
@@ -376,7 +436,7 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
                 vertices_m,
                 corner_radius_m,
             } => {
-                finite(
+                coordinates(
                     &format!("uavs[{i}].path.rounded_polygon.vertices_m"),
                     &vertices_m.concat(),
                 )?;
@@ -386,7 +446,7 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
                     "m",
                 )?;
             }
-            PathSpec::Polygon { vertices_m } => finite(
+            PathSpec::Polygon { vertices_m } => coordinates(
                 &format!("uavs[{i}].path.polygon.vertices_m"),
                 &vertices_m.concat(),
             )?,
@@ -394,7 +454,7 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
     }
     for (i, o) in s.static_obstacles.iter().enumerate() {
         unique(format!("static_obstacles[{i}].id"), o.id)?;
-        finite(&format!("static_obstacles[{i}].center_m"), &o.center_m)?;
+        coordinates(&format!("static_obstacles[{i}].center_m"), &o.center_m)?;
         positive(&format!("static_obstacles[{i}].radius_m"), o.radius_m, "m")?;
     }
     for (i, o) in s.dynamic_obstacles.iter().enumerate() {
@@ -407,6 +467,13 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
                 velocity_m_s,
             } => {
                 finite(&key("constant_velocity.velocity_m_s"), &velocity_m_s)?;
+                let speed = velocity_m_s[0].hypot(velocity_m_s[1]);
+                non_negative(
+                    &key("constant_velocity.velocity_m_s"),
+                    speed,
+                    "m/s (the speed)",
+                    MAX_OBSTACLE_SPEED_M_S,
+                )?;
                 position_m
             }
             Motion::RandomWalk {
@@ -415,12 +482,18 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
                 heading_rad,
                 heading_noise_rad_per_sqrt_s,
             } => {
-                non_negative(&key("random_walk.speed_m_s"), speed_m_s, "m/s")?;
+                non_negative(
+                    &key("random_walk.speed_m_s"),
+                    speed_m_s,
+                    "m/s",
+                    MAX_OBSTACLE_SPEED_M_S,
+                )?;
                 finite(&key("random_walk.heading_rad"), &[heading_rad])?;
                 non_negative(
                     &key("random_walk.heading_noise_rad_per_sqrt_s"),
                     heading_noise_rad_per_sqrt_s,
                     "rad/√s",
+                    MAX_HEADING_NOISE_RAD_PER_SQRT_S,
                 )?;
                 position_m
             }

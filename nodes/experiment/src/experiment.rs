@@ -20,9 +20,13 @@ pub struct TestResult {
     pub stats: LayerStats,
 }
 
+/// Most tests of an experiment: every test's metrics are kept for the tables (a few
+/// kB each), and 10⁵ tests of the paper's 5,000 steps take days already.
+pub const MAX_TESTS: usize = 100_000;
+
 /// Runs `tests` seeded tests of `base` (its seed is replaced per test);
-/// `progress(steps_done_total)` may be called from several threads. No test, or
-/// seeds past `u64::MAX`, is an error.
+/// `progress(steps_done_total)` may be called from several threads. No test, more
+/// than [`MAX_TESTS`], or seeds past `u64::MAX`, is an error.
 pub fn run_experiment(
     scenario: &Scenario,
     params: &FleetParams,
@@ -33,6 +37,9 @@ pub fn run_experiment(
     let first = scenario.spec.seed;
     if tests == 0 {
         return Err(RunError::NoTests);
+    }
+    if tests > MAX_TESTS {
+        return Err(RunError::TooManyTests { tests });
     }
     if u64::try_from(tests - 1)
         .ok()
@@ -45,6 +52,7 @@ pub fn run_experiment(
     (0..tests)
         .into_par_iter()
         .map(|t| {
+            // Checked above: first + tests − 1 fits.
             let seed = first + t as u64;
             let config = RunConfig {
                 seed,

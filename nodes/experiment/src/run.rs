@@ -3,7 +3,7 @@
 use hcas_core::intent::Intent;
 use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame};
 use hcas_core::path::ClosedPath;
-use hcas_core::scenario::{Scenario, SensingMode};
+use hcas_core::scenario::{Scenario, SensingMode, MAX_STEPS};
 use hcas_core::{Layer, ObjectSnapshot};
 use hcas_sensing_sim::PlacementError;
 use hcas_stack::Policy;
@@ -83,6 +83,10 @@ pub enum RunError {
     NoTests,
     #[error("seeds {first} + {tests} tests overflow the 64-bit seed (the last would be past {max})", max = u64::MAX)]
     SeedOverflow { first: u64, tests: usize },
+    #[error("{tests} tests: an experiment runs at most {max}", max = crate::experiment::MAX_TESTS)]
+    TooManyTests { tests: usize },
+    #[error("{steps} steps: a run flies at most {max} (hcas_core::scenario::MAX_STEPS)", max = MAX_STEPS)]
+    TooManySteps { steps: u64 },
 }
 
 /// What the layers did during a run (not ground truth: runtime statistics).
@@ -127,6 +131,11 @@ pub fn run_observed(
     mut progress: impl FnMut(u64),
     observer: &mut dyn RunObserver,
 ) -> Result<RunOutput, RunError> {
+    if config.steps > MAX_STEPS {
+        return Err(RunError::TooManySteps {
+            steps: config.steps,
+        });
+    }
     if params.uavs.len() != scenario.paths.len() {
         return Err(RunError::FleetMismatch {
             origin: scenario.origin.clone(),

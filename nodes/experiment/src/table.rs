@@ -30,7 +30,7 @@ fn median(values: &mut [u64]) -> f64 {
     } else if n % 2 == 1 {
         values[n / 2] as f64
     } else {
-        (values[n / 2 - 1] + values[n / 2]) as f64 / 2.0
+        (values[n / 2 - 1] as f64 + values[n / 2] as f64) / 2.0
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
-use hcas_core::scenario::SensingMode;
+use hcas_core::scenario::{SensingMode, MAX_STEPS};
 use hcas_stack::Policy;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -69,7 +69,7 @@ pub struct LaunchArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_STEPS))]
     pub steps: Option<u64>,
     /// Seed [default: the scenario's].
     #[arg(long)]
@@ -116,7 +116,7 @@ pub struct BagArgs {
 pub struct ReplayArgs {
     /// The bag.
     pub bag: PathBuf,
-    /// Playback speed (2 = twice as fast).
+    /// Playback speed (2 = twice as fast), in [0.001, 1000].
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
     /// Only these topics (`/clock` is replayed too).
@@ -125,7 +125,8 @@ pub struct ReplayArgs {
     /// Rename a topic, `FROM:=TO` (fully qualified names).
     #[arg(long, value_name = "FROM:=TO")]
     pub remap: Vec<String>,
-    /// Seconds to wait after creating the publishers, before the first message.
+    /// Seconds to wait after creating the publishers, before the first message (at
+    /// most 3600).
     #[arg(long, default_value_t = 0.5)]
     pub delay: f64,
     /// Discover peers on every network interface instead of loopback only.
@@ -153,7 +154,7 @@ pub struct RunArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_STEPS))]
     pub steps: Option<u64>,
 }
 
@@ -204,7 +205,7 @@ pub struct CompareArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Control cycles [default: the scenario's].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_STEPS))]
     pub steps: Option<u64>,
     #[arg(long, default_value_t = 5, value_parser = at_least_one)]
     pub tests: usize,
@@ -222,7 +223,7 @@ pub struct PlotArgs {
     #[arg(long, value_parser = parse_sensing)]
     pub sensing: Option<SensingMode>,
     /// Steps to fly before drawing [default: 0, the layout only].
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=MAX_STEPS))]
     pub steps: u64,
     #[arg(long)]
     pub seed: Option<u64>,

@@ -258,6 +258,38 @@ fn parameters_beyond_their_physical_bounds_are_named_errors() {
             "1e12",
             "a double in (0, 100000] [m]",
         ),
+        // Durations: a larger value panicked converting to a Duration.
+        ("stepping.timeout_s", "1e300", "a double in (0, 3600] [s]"),
+        ("stepping.deadline_s", "1e300", "a double in (0, 3600] [s]"),
+        // Commands beyond what a node accepts (the DDS run stalled).
+        (
+            "uav.max_heading_rate_rad_s",
+            "1e9",
+            "a double in (0, 100] [rad/s]",
+        ),
+        // A roll-out of τ_w/T steps: an allocation of 10¹⁰ states.
+        (
+            "conflict_detector.warning_time_s",
+            "1e9",
+            "a double in (0, 600] [s]",
+        ),
+        // Samples checked ahead: a walk of 10¹² m.
+        (
+            "path_planner.check_length_m",
+            "1e12",
+            "a double in (0, 100000] [m]",
+        ),
+        // Step counts from a time: 10³⁰³ steps.
+        (
+            "path_planner.retry_interval_s",
+            "1e300",
+            "a double in (0, 600] [s]",
+        ),
+        (
+            "reactive_guard.hold_step_s",
+            "1e300",
+            "a double in (0, 600] [s]",
+        ),
     ] {
         let arg = format!("{key}:={value}");
         assert_fails(&["-p", &arg], &[key, expected]);
@@ -270,4 +302,120 @@ fn parameters_beyond_their_physical_bounds_are_named_errors() {
         &["--scenario", s.to_str().unwrap()],
         &["placement.max_attempts", "expected 1 to 1000000"],
     );
+}
+
+#[test]
+fn scenario_values_beyond_their_bounds_are_named_errors() {
+    let paper = paper_scenario();
+    let mut many = String::from("uavs:\n");
+    for id in 1001..1097 {
+        many.push_str(&format!(
+            "  - id: {id}\n    path: {{polygon: {{vertices_m: [[0, 0], [100, 0], [0, 100]]}}}}\n"
+        ));
+    }
+    let cases = [
+        (
+            "steps.yaml",
+            paper.replace("steps: 5000", "steps: 10000000"),
+            vec![
+                "steps",
+                "expected a step count in [1, 1000000], found 10000000",
+            ],
+        ),
+        (
+            "uavs.yaml",
+            paper.replace("uavs:\n", &many),
+            vec!["uavs", "expected 1 to 100 UAVs, found 101"],
+        ),
+        (
+            "center.yaml",
+            paper.replace("center_m: [164.0, 0.0]", "center_m: [1e300, 0.0]"),
+            vec!["static_obstacles[0].center_m", "within ±1e7 m"],
+        ),
+        (
+            "radius.yaml",
+            paper.replace("radius_m: 15}      #", "radius_m: 1e300}      #"),
+            vec!["static_obstacles[0].radius_m", "≤ 1e7 [m]"],
+        ),
+        (
+            "velocity.yaml",
+            paper.replace("velocity_m_s: [6.0, -4.0]", "velocity_m_s: [6.0e9, -4.0]"),
+            vec![
+                "dynamic_obstacles[0].motion.constant_velocity.velocity_m_s",
+                "≤ 1e3",
+            ],
+        ),
+        (
+            "walk.yaml",
+            paper.replace("speed_m_s: 8,", "speed_m_s: 1e9,"),
+            vec!["dynamic_obstacles[3].motion.random_walk.speed_m_s", "≤ 1e3"],
+        ),
+        (
+            "noise.yaml",
+            paper.replacen(
+                "heading_noise_rad_per_sqrt_s: 0.5",
+                "heading_noise_rad_per_sqrt_s: 1e9",
+                1,
+            ),
+            vec![
+                "dynamic_obstacles[3].motion.random_walk.heading_noise_rad_per_sqrt_s",
+                "≤ 1e2",
+            ],
+        ),
+        // 1.6·10⁷ samples of 1.9 m: hundreds of MB, and a path no node accepts.
+        (
+            "long_path.yaml",
+            paper.replace(
+                "vertices_m: [[-220.0, 0.0], [275.0, -285.8], [275.0, 285.8]]",
+                "vertices_m: [[-5e6, 0.0], [5e6, -5e6], [5e6, 5e6]]",
+            ),
+            vec!["uavs[0].path", "more than 100000"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        assert_ne!(text, paper, "{name}: the replacement did not apply");
+        let s = temp(name, &text);
+        let mut all = vec![name];
+        all.extend(needles);
+        assert_fails(&["--scenario", s.to_str().unwrap()], &all);
+    }
+}
+
+#[test]
+fn counts_beyond_their_bounds_are_named_errors() {
+    let out = std::env::temp_dir().join(format!("hcas-cli-plot-{}.svg", std::process::id()));
+    for (args, needle) in [
+        (
+            &["simulate", "--steps", "1000001"][..],
+            "1000001 is not in 1..=1000000",
+        ),
+        (
+            &["compare", "--steps", "1000001"][..],
+            "1000001 is not in 1..=1000000",
+        ),
+        (
+            &["plot", "--steps", "1000001", "--out", out.to_str().unwrap()][..],
+            "1000001 is not in 0..=1000000",
+        ),
+        // steps × tests overflowed (the progress bar's length).
+        (
+            &[
+                "experiment",
+                "--tests",
+                "18446744073709551615",
+                "--steps",
+                "1",
+            ][..],
+            "18446744073709551615 tests: an experiment runs at most 100000",
+        ),
+        (
+            &["compare", "--tests", "100001", "--steps", "1"][..],
+            "100001 tests: an experiment runs at most 100000",
+        ),
+    ] {
+        let (ok, err) = hcas(args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
 }

@@ -24,7 +24,7 @@ impl ReactiveParams {
             gain_per_s: p.positive("reactive_guard.gain_per_s", "1/s")?,
             head_on_tolerance_rad: p.non_negative("reactive_guard.head_on_tolerance_rad", "rad")?,
             lookahead_s: p.positive_at_most("reactive_guard.lookahead_s", "s", 600.0)?,
-            hold_step_s: p.positive("reactive_guard.hold_step_s", "s")?,
+            hold_step_s: p.positive_at_most("reactive_guard.hold_step_s", "s", 600.0)?,
             safe_margin_m: p.non_negative("reactive_guard.safe_margin_m", "m")?,
         })
     }

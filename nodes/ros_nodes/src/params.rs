@@ -21,7 +21,7 @@ use hcas_core::path::ClosedPath;
 use hcas_core::perception::PerceptionParams;
 use hcas_core::plos::PlosParams;
 use hcas_core::regions::RegionParams;
-use hcas_core::scenario::{Scenario, SensingMode};
+use hcas_core::scenario::{Scenario, SensingMode, MAX_STEPS};
 use hcas_dmpc_controller::DmpcParams;
 use hcas_path_planner::replan::PlannerParams;
 use hcas_reactive_guard::ReactiveParams;
@@ -119,7 +119,9 @@ impl SimNodeParams {
         let stepping = SteppingParams::from_params(p)?;
         let scenario = scenario(p, &sim.vehicle)?;
         let seed = p.i64_where("seed", "an integer ≥ 0", |s| s >= 0)? as u64;
-        let steps = p.i64_where("steps", "an integer ≥ 1", |s| s >= 1)? as u64;
+        let steps = p.i64_where("steps", &format!("an integer in [1, {MAX_STEPS}]"), |s| {
+            u64::try_from(s).is_ok_and(|s| (1..=MAX_STEPS).contains(&s))
+        })? as u64;
         let sensing = p
             .choice("sensing.mode", &SensingMode::NAMES)?
             .parse()

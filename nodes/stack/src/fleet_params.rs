@@ -87,8 +87,8 @@ impl SteppingParams {
         };
         Ok(Self {
             mode,
-            timeout_s: p.positive("stepping.timeout_s", "s")?,
-            deadline_s: p.positive("stepping.deadline_s", "s")?,
+            timeout_s: p.positive_at_most("stepping.timeout_s", "s", 3600.0)?,
+            deadline_s: p.positive_at_most("stepping.deadline_s", "s", 3600.0)?,
             wait_for_recorder: p.bool("stepping.wait_for_recorder")?,
         })
     }

@@ -25,7 +25,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
             seed: spec.seed,
             keep_frames: false,
         };
-        let bar = progress_bar(base.steps * tests as u64, policy.name());
+        let bar = progress_bar(base.steps.saturating_mul(tests as u64), policy.name());
         all.push(run_experiment(
             &inputs.scenario,
             &inputs.params,

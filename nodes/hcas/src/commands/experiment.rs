@@ -19,7 +19,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         seed: inputs.scenario.spec.seed,
         keep_frames: false,
     };
-    let bar = progress_bar(base.steps * tests as u64, "experiment");
+    let bar = progress_bar(base.steps.saturating_mul(tests as u64), "experiment");
     let results = run_experiment(&inputs.scenario, &inputs.params, &base, tests, &|_| {
         bar.inc(1)
     })?;

@@ -59,7 +59,7 @@ impl PlannerParams {
         };
         let params = Self {
             path_margin_m: p.non_negative("path_planner.path_margin_m", "m")?,
-            check_length_m: p.positive("path_planner.check_length_m", "m")?,
+            check_length_m: p.positive_at_most("path_planner.check_length_m", "m", 100_000.0)?,
             clearance_margin_m: p.non_negative("path_planner.clearance_margin_m", "m")?,
             subtarget_standoff_m: p.non_negative("path_planner.subtarget_standoff_m", "m")?,
             min_subtarget_lead_m: p.non_negative("path_planner.min_subtarget_lead_m", "m")?,
@@ -71,7 +71,7 @@ impl PlannerParams {
             standoff_attempts: count("path_planner.standoff_attempts")?,
             stretch_attempts: count("path_planner.stretch_attempts")?,
             sample_step_m: p.in_range("path_planner.sample_step_m", "m", 0.01, 100.0)?,
-            retry_interval_s: p.positive("path_planner.retry_interval_s", "s")?,
+            retry_interval_s: p.positive_at_most("path_planner.retry_interval_s", "s", 600.0)?,
             abandon_distance_m: p.positive("path_planner.abandon_distance_m", "m")?,
         };
         if params.clearance_margin_m <= params.path_margin_m {
