@@ -18,7 +18,9 @@ use crate::error::{BagError, Result};
 impl Bag {
     /// Opens a finished bag: MCAP magic, header with profile `ros2`, footer, summary with
     /// schemas, channels, statistics, chunk and metadata indexes. A file without summary
-    /// or footer is [`BagError::Unfinished`] (read it with [`Bag::recover`]).
+    /// or footer is [`BagError::Unfinished`] (read it with [`Bag::recover`]). A bag with
+    /// messages outside chunks (an unchunked MCAP, which no chunk index reaches) has its
+    /// messages read by a sequential scan instead, in the same log-time order.
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         let bytes = read_file(&path)?;
@@ -35,6 +37,18 @@ impl Bag {
         let metadata = metadata_records(&path, &bytes, &summary)?;
         let mut channels = channels_of(&summary);
         let by_id = index(&mut channels);
+        let loose = super::recover::has_messages_outside_chunks(&bytes).map_err(|source| {
+            BagError::Mcap {
+                path: path.clone(),
+                context: "reading its records".into(),
+                source,
+            }
+        })?;
+        let source = if loose {
+            Source::Scanned(super::recover::scan_messages(&path, &bytes, &by_id)?)
+        } else {
+            Source::Indexed(Box::new(summary))
+        };
         Ok(Self {
             path,
             bytes,
@@ -42,7 +56,7 @@ impl Bag {
             channels,
             by_id,
             metadata,
-            source: Source::Indexed(Box::new(summary)),
+            source,
             recovery: None,
         })
     }

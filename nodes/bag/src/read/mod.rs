@@ -131,8 +131,11 @@ pub struct Stamped<M> {
 
 #[derive(Debug)]
 enum Source {
+    /// Read through the chunk and message indexes.
     Indexed(Box<Summary>),
-    Recovered(Vec<RawRecord>),
+    /// Read by a sequential scan, in log-time order: a recovered bag, or a finished one
+    /// with messages outside chunks (which no index reaches).
+    Scanned(Vec<RawRecord>),
 }
 
 /// An MCAP bag read into memory, checked to be a rosbag2 (`ros2` profile) bag.
@@ -231,7 +234,7 @@ impl Bag {
             Source::Indexed(summary) => {
                 Inner::Indexed(Box::new(self.indexed_reader(summary, topics)?))
             }
-            Source::Recovered(records) => Inner::Recovered(records.iter()),
+            Source::Scanned(records) => Inner::Scanned(records.iter()),
         };
         Ok(Messages {
             bag: self,
@@ -346,7 +349,7 @@ impl Bag {
 
 enum Inner<'a> {
     Indexed(Box<IndexedReader>),
-    Recovered(std::slice::Iter<'a, RawRecord>),
+    Scanned(std::slice::Iter<'a, RawRecord>),
 }
 
 /// The messages of a bag in log-time order, from [`Bag::messages`]. After an error the
@@ -375,7 +378,7 @@ impl<'a> Iterator for Messages<'a> {
         }
         let bag = self.bag;
         let item = match &mut self.inner {
-            Inner::Recovered(iter) => loop {
+            Inner::Scanned(iter) => loop {
                 let r = iter.next()?;
                 let channel = &bag.channels[r.channel];
                 if self.wanted.as_ref().is_none_or(|w| w.contains(&channel.id)) {

@@ -9,7 +9,7 @@ use mcap::records::{op, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader as RecordReader, LinearReaderOptions};
 use mcap::{McapError, MAGIC};
 
-use super::{check_header, index, read_file, Bag, ChannelInfo, Source, RECORD_LIMIT};
+use super::{check_header, index, malformed, read_file, Bag, ChannelInfo, Source, RECORD_LIMIT};
 use crate::error::Result;
 
 /// How much of an unfinished bag [`Bag::recover`] read.
@@ -78,10 +78,58 @@ impl Bag {
             channels,
             by_id,
             metadata: scan.metadata,
-            source: Source::Recovered(records),
+            source: Source::Scanned(records),
             recovery: Some(recovery),
         })
     }
+}
+
+/// Every message of a finished bag by a sequential scan, in log-time order (ties in
+/// file order), each referring to its channel in `by_id` (the summary's): how a bag
+/// with messages outside chunks is read, since no index reaches those.
+pub(super) fn scan_messages(
+    path: &Path,
+    bytes: &[u8],
+    by_id: &BTreeMap<u16, usize>,
+) -> Result<Vec<RawRecord>> {
+    let mut scan = Scan::default();
+    let (stopped_by, _) = scan_records(bytes, &mut scan);
+    if let Some(why) = stopped_by {
+        return Err(malformed(
+            path,
+            format!("reading its messages in file order, stopped at {why}"),
+        ));
+    }
+    let (channels, _, records) = scan.channels_and_messages();
+    records
+        .into_iter()
+        .map(|r| {
+            let id = channels[r.channel].id;
+            match by_id.get(&id) {
+                Some(&channel) => Ok(RawRecord { channel, ..r }),
+                None => Err(malformed(
+                    path,
+                    format!("a message refers to channel {id}, which the summary does not list"),
+                )),
+            }
+        })
+        .collect()
+}
+
+/// Whether the data section holds message records outside chunks (an unchunked
+/// MCAP): the chunk indexes do not reach them. Chunks are skipped, not decompressed.
+pub(super) fn has_messages_outside_chunks(bytes: &[u8]) -> Result<bool, McapError> {
+    let mut reader = RecordReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_emit_chunks(true)
+            .with_record_length_limit(RECORD_LIMIT),
+    );
+    let mut found = false;
+    drive(&mut reader, bytes, |opcode, _| {
+        found |= opcode == op::MESSAGE;
+        Ok(!found && opcode != op::DATA_END)
+    })?;
+    Ok(found)
 }
 
 /// Accumulates the records of a sequential scan.
