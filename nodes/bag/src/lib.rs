@@ -68,7 +68,9 @@ mod write;
 pub use error::{BagError, Result};
 pub use qos::QosDescription;
 pub use read::{Bag, BagMessage, ChannelInfo, Messages, Recovery, Stamped};
-pub use report::{report, run_frames, uav_topic, BagReport, RunFrames, TRUTH_TOPIC};
+pub use report::{
+    report, run_frames, uav_topic, BagReport, InvalidMessage, RunFrames, TRUTH_TOPIC,
+};
 pub use run_info::{RunInfo, RUN_METADATA};
 pub use types::{known_type, KnownType, KNOWN_TYPES};
 pub use write::{

@@ -15,18 +15,26 @@
 //! - R_s, T and the expected step count from the `hcas_run` metadata record;
 //! - a message repeated exactly (a lockstep resend: the simulator resends a step whose
 //!   commands are slow, a node answers a repeated input with its output again) counts
-//!   once; two different messages for one step are an error.
+//!   once; two different messages for one step are an error;
+//! - every message is checked as a node checks its inputs ([`hcas_stack::validate`]:
+//!   finite values within physical bounds, known codes), and against the run (its UAV's
+//!   id on a `/uav<i>/` topic, a step within the run's `0..=steps`): one that fails is an
+//!   [`InvalidMessage`], counted and left out, as a node drops it; a step left without
+//!   a valid message is then missing like any other.
 //!
 //! The reference path is rebuilt from its samples and `spacing` with
 //! [`ClosedPath::from_uniform_samples`], exactly the runner's path.
 
 use std::collections::BTreeMap;
+use std::fmt;
 
 use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame, UavSample};
 use hcas_core::path::ClosedPath;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState};
-use hcas_msgs::msg::{HeadingRateCommand, Obstacle, ObstacleArray, ReferencePath};
-use nalgebra::{Point2, Vector2};
+use hcas_msgs::msg::{HeadingRateCommand, ObstacleArray, ReferencePath};
+use hcas_stack::convert::{self, ConvertError};
+use hcas_stack::validate;
+use nalgebra::Point2;
 
 use crate::error::{BagError, Result};
 use crate::read::Bag;
@@ -56,6 +64,34 @@ pub struct RunFrames {
     /// Steps after the last frame that the bag holds only some samples of: a recovered
     /// bag's cut-off end (see [`run_frames`]); 0 for a complete run.
     pub partial_steps: u64,
+    /// The recorded messages left out as invalid, by topic in the order read.
+    pub invalid: Vec<InvalidMessage>,
+}
+
+/// A recorded message the report leaves out: it fails the checks a node applies to
+/// its inputs ([`hcas_stack::validate`]), or it is not of the run (another UAV's id, a
+/// step past the run's last).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InvalidMessage {
+    /// Its topic.
+    pub topic: String,
+    /// The step it is stamped with.
+    pub step: u64,
+    /// The field at fault: `pkg/msg/Type.field`, or `step` / `uav_id` for a message not
+    /// of the run.
+    pub field: String,
+    /// What the field holds and what was expected.
+    pub problem: String,
+}
+
+impl fmt::Display for InvalidMessage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} step {}: {}: {}",
+            self.topic, self.step, self.field, self.problem
+        )
+    }
 }
 
 /// The report of a bag: the run's parameters and metrics.
@@ -75,6 +111,8 @@ pub struct BagReport {
     /// Steps after the last frame that a recovered bag holds only some samples of
     /// (left out of the metrics); 0 for a complete run.
     pub partial_steps: u64,
+    /// The recorded messages left out as invalid (see [`InvalidMessage`]).
+    pub invalid: Vec<InvalidMessage>,
 }
 
 /// The run's metrics from the bag alone (see the module docs for how the frames are
@@ -92,9 +130,64 @@ pub fn report(bag: &Bag) -> Result<BagReport> {
         frames: f.frames.len() as u64,
         complete: f.complete,
         partial_steps: f.partial_steps,
+        invalid: f.invalid,
         uav_ids: f.uav_ids,
         run: f.run,
     })
+}
+
+/// What the messages of a run are checked against besides their own fields.
+struct Checks {
+    steps: u64,
+    invalid: Vec<InvalidMessage>,
+}
+
+impl Checks {
+    /// Whether a message of `topic`, stamped `step`, about UAV `uav` (`expected` on this
+    /// topic, `None` where the topic is not one UAV's) and whose fields passed `check`,
+    /// is used; otherwise it is recorded as invalid.
+    fn admit(
+        &mut self,
+        topic: &str,
+        step: u64,
+        uav: Option<(u32, u32)>,
+        check: Result<(), ConvertError>,
+    ) -> bool {
+        let problem = match check {
+            Err(e) => Some((format!("{}.{}", e.message, e.field), e.problem)),
+            Ok(()) => match uav {
+                Some((found, expected)) if found != expected => Some((
+                    "uav_id".to_string(),
+                    format!("{found}, expected {expected} (the UAV of the topic)"),
+                )),
+                _ => (step > self.steps).then(|| {
+                    (
+                        "step".to_string(),
+                        format!("{step} is past the run's last step {}", self.steps),
+                    )
+                }),
+            },
+        };
+        match problem {
+            None => true,
+            Some((field, problem)) => {
+                self.invalid.push(InvalidMessage {
+                    topic: topic.to_string(),
+                    step,
+                    field,
+                    problem,
+                });
+                false
+            }
+        }
+    }
+
+    /// The first invalid message of `topic` at `step`, for an error about that step.
+    fn at(&self, topic: &str, step: u64) -> Option<&InvalidMessage> {
+        self.invalid
+            .iter()
+            .find(|m| m.topic == topic && m.step == step)
+    }
 }
 
 struct UavTopics {
@@ -131,11 +224,15 @@ pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
     if uav_ids.is_empty() {
         return Err(err("no /uav<i>/state topic: the bag holds no UAV".into()));
     }
+    let mut checks = Checks {
+        steps: run.steps,
+        invalid: Vec::new(),
+    };
     let mut uavs = Vec::with_capacity(uav_ids.len());
     for &id in &uav_ids {
-        uavs.push(uav_topics(bag, id)?);
+        uavs.push(uav_topics(bag, id, &mut checks)?);
     }
-    let truth = truth_by_step(bag)?;
+    let truth = truth_by_step(bag, &mut checks)?;
 
     // Frames 0..=last, as long as every input of frame k is there.
     let mut frames = Vec::new();
@@ -170,15 +267,24 @@ pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
     let next = frames.len() as u64;
     let missing_at = |k: u64| -> String {
         let mut what = Vec::new();
+        let mut missing = |topic: &str, step: u64| {
+            what.push(match checks.at(topic, step) {
+                None => format!("{topic} step {step}"),
+                Some(m) => format!(
+                    "{topic} step {step}: its recorded message is invalid, {}: {}",
+                    m.field, m.problem
+                ),
+            })
+        };
         if !truth.contains_key(&k) {
-            what.push(format!("{TRUTH_TOPIC} step {k}"));
+            missing(TRUTH_TOPIC, k);
         }
         for (u, id) in uavs.iter().zip(&uav_ids) {
             if !u.states.contains_key(&k) {
-                what.push(format!("{} step {k}", uav_topic(*id, "state")));
+                missing(&uav_topic(*id, "state"), k);
             }
-            if k > 0 && !u.layers.contains_key(&(k - 1)) {
-                what.push(format!("{} step {}", uav_topic(*id, "cmd"), k - 1));
+            if let Some(prev) = k.checked_sub(1).filter(|p| !u.layers.contains_key(p)) {
+                missing(&uav_topic(*id, "cmd"), prev);
             }
         }
         what.join(", ")
@@ -198,7 +304,8 @@ pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
         .chain(uavs.iter().flat_map(|u| u.states.keys()))
         .filter(|&&s| s >= next)
         .max()
-        .map_or(0, |&s| s + 1 - next);
+        // Steps are at most run.steps (later ones are invalid): no overflow.
+        .map_or(0, |&s| s.saturating_add(1).saturating_sub(next));
     if partial_steps > 1 && bag.recovery().is_none() {
         return Err(err(format!(
             "step {next} is incomplete (missing {}) but later steps are recorded",
@@ -227,6 +334,7 @@ pub fn run_frames(bag: &Bag) -> Result<RunFrames> {
         frames,
         complete,
         partial_steps,
+        invalid: checks.invalid,
     })
 }
 
@@ -238,7 +346,7 @@ fn parse_state_topic(topic: &str) -> Option<u32> {
     id.parse().ok()
 }
 
-fn uav_topics(bag: &Bag, id: u32) -> Result<UavTopics> {
+fn uav_topics(bag: &Bag, id: u32, checks: &mut Checks) -> Result<UavTopics> {
     let err = |problem: String| BagError::Report {
         path: bag.path().to_path_buf(),
         problem,
@@ -248,11 +356,13 @@ fn uav_topics(bag: &Bag, id: u32) -> Result<UavTopics> {
     let mut seen_states = BTreeMap::new();
     for m in bag.decode::<hcas_msgs::msg::UavState>(&state_topic)? {
         let s = m.msg;
-        if s.uav_id != id {
-            return Err(err(format!(
-                "{state_topic} step {}: uav_id is {}, expected {id}",
-                s.step, s.uav_id
-            )));
+        if !checks.admit(
+            &state_topic,
+            s.step,
+            Some((s.uav_id, id)),
+            validate::uav_state(&s),
+        ) {
+            continue;
         }
         let sample = UavSample {
             id,
@@ -284,12 +394,18 @@ fn uav_topics(bag: &Bag, id: u32) -> Result<UavTopics> {
     let mut seen_cmds = BTreeMap::new();
     for m in bag.decode::<HeadingRateCommand>(&cmd_topic)? {
         let c = m.msg;
-        let layer = Layer::from_code(c.layer).ok_or_else(|| {
-            err(format!(
-                "{cmd_topic} step {}: layer {} is not one of 0 (TRACK) .. 4 (NONE)",
-                c.step, c.layer
-            ))
-        })?;
+        if !checks.admit(
+            &cmd_topic,
+            c.step,
+            Some((c.uav_id, id)),
+            validate::command(&c),
+        ) {
+            continue;
+        }
+        // validate::command checked the code.
+        let Some(layer) = Layer::from_code(c.layer) else {
+            continue;
+        };
         match seen_cmds.get(&c.step) {
             Some(prev) if *prev == c => continue,
             Some(_) => {
@@ -308,10 +424,25 @@ fn uav_topics(bag: &Bag, id: u32) -> Result<UavTopics> {
         .decode::<ReferencePath>(&path_topic)?
         .into_iter()
         .map(|m| m.msg)
-        .find(|p| p.revision == 0)
+        .filter(|p| p.revision == 0)
+        .find(|p| {
+            checks.admit(
+                &path_topic,
+                p.step,
+                Some((p.uav_id, id)),
+                validate::reference_path(p),
+            )
+        })
         .ok_or_else(|| {
+            let why = checks
+                .invalid
+                .iter()
+                .find(|m| m.topic == path_topic)
+                .map_or(String::new(), |m| {
+                    format!(" (one is recorded but invalid: {}: {})", m.field, m.problem)
+                });
             err(format!(
-                "{path_topic} has no revision 0 (the original path the metrics measure against)"
+                "{path_topic} has no revision 0 (the original path the metrics measure against){why}"
             ))
         })?;
     let reference =
@@ -323,23 +454,21 @@ fn uav_topics(bag: &Bag, id: u32) -> Result<UavTopics> {
     })
 }
 
-fn truth_by_step(bag: &Bag) -> Result<BTreeMap<u64, Vec<ObjectSnapshot>>> {
+fn truth_by_step(bag: &Bag, checks: &mut Checks) -> Result<BTreeMap<u64, Vec<ObjectSnapshot>>> {
     let mut truth = BTreeMap::new();
     let mut seen = BTreeMap::new();
     for m in bag.decode::<ObstacleArray>(TRUTH_TOPIC)? {
         let a = m.msg;
-        let mut objects = Vec::with_capacity(a.obstacles.len());
-        for o in &a.obstacles {
-            match snapshot(o) {
-                Ok(Some(s)) => objects.push(s),
-                Ok(None) => {}
-                Err(problem) => {
-                    return Err(BagError::Report {
-                        path: bag.path().to_path_buf(),
-                        problem: format!("{TRUTH_TOPIC} step {}: {problem}", a.step),
-                    })
-                }
+        let objects = validate::obstacle_array(&a).and_then(|()| convert::obstacles(&a));
+        let objects = match objects {
+            Ok(o) => o,
+            Err(e) => {
+                checks.admit(TRUTH_TOPIC, a.step, None, Err(e));
+                continue;
             }
+        };
+        if !checks.admit(TRUTH_TOPIC, a.step, None, Ok(())) {
+            continue;
         }
         match seen.get(&a.step) {
             Some(prev) if *prev == a => continue,
@@ -351,44 +480,15 @@ fn truth_by_step(bag: &Bag) -> Result<BTreeMap<u64, Vec<ObjectSnapshot>>> {
             }
             None => {}
         }
-        truth.insert(a.step, objects);
+        // The UAVs come from their state topics.
+        let obstacles = objects
+            .into_iter()
+            .filter(|o| o.kind != ObjectKind::Uav)
+            .collect();
+        truth.insert(a.step, obstacles);
         seen.insert(a.step, a);
     }
     Ok(truth)
-}
-
-/// An `Obstacle` message as the core's snapshot; `None` for a UAV entry.
-fn snapshot(o: &Obstacle) -> Result<Option<ObjectSnapshot>, String> {
-    let kind = ObjectKind::from_code(o.kind).ok_or_else(|| {
-        format!(
-            "object {}: kind {} is not one of 0 (STATIC), 1 (DYNAMIC), 2 (UAV)",
-            o.id, o.kind
-        )
-    })?;
-    if kind == ObjectKind::Uav {
-        return Ok(None);
-    }
-    for (field, v) in [
-        ("x", o.x),
-        ("y", o.y),
-        ("vx", o.vx),
-        ("vy", o.vy),
-        ("radius", o.radius),
-    ] {
-        if !v.is_finite() {
-            return Err(format!("object {}: {field} = {v} is not finite", o.id));
-        }
-    }
-    if o.radius < 0.0 {
-        return Err(format!("object {}: radius {} < 0", o.id, o.radius));
-    }
-    Ok(Some(ObjectSnapshot {
-        id: o.id,
-        kind,
-        position: Point2::new(o.x, o.y),
-        velocity: Vector2::new(o.vx, o.vy),
-        radius_m: o.radius,
-    }))
 }
 
 /// A `ReferencePath` message as the closed path it was made from.
@@ -407,35 +507,5 @@ mod tests {
         assert_eq!(parse_state_topic("/uav/state"), None);
         assert_eq!(parse_state_topic("/uav1/state/x"), None);
         assert_eq!(parse_state_topic("/uav+1/state"), None);
-    }
-
-    #[test]
-    fn obstacle_messages_map_to_snapshots() {
-        let o = Obstacle {
-            id: 7,
-            kind: Obstacle::DYNAMIC,
-            cooperative: false,
-            x: 1.0,
-            y: 2.0,
-            vx: 3.0,
-            vy: -4.0,
-            radius: 5.0,
-        };
-        let s = snapshot(&o).unwrap().unwrap();
-        assert_eq!(s.kind, ObjectKind::Dynamic);
-        assert_eq!((s.position.x, s.position.y), (1.0, 2.0));
-        assert_eq!((s.velocity.x, s.velocity.y, s.radius_m), (3.0, -4.0, 5.0));
-        let uav = Obstacle {
-            kind: Obstacle::UAV,
-            ..o.clone()
-        };
-        assert_eq!(snapshot(&uav).unwrap(), None);
-        let bad = Obstacle {
-            kind: 9,
-            ..o.clone()
-        };
-        assert!(snapshot(&bad).unwrap_err().contains("kind 9"));
-        let nan = Obstacle { x: f64::NAN, ..o };
-        assert!(snapshot(&nan).unwrap_err().contains("x = NaN"));
     }
 }

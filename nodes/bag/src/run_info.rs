@@ -18,8 +18,10 @@
 //! Numbers are written with Rust's shortest round-trip formatting, so they read back
 //! bit for bit. Other keys may be added by a writer; readers ignore keys they do not know.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::str::FromStr;
+
+use hcas_core::scenario::{MAX_STEPS, MAX_UAVS};
 
 /// Name of the metadata record holding the run parameters.
 pub const RUN_METADATA: &str = "hcas_run";
@@ -108,6 +110,19 @@ impl RunInfo {
                     )
                 })?
         };
+        // The bounds of a scenario (hcas_core::scenario): what no run records.
+        if uav_ids.len() > MAX_UAVS || uav_ids.iter().collect::<BTreeSet<_>>().len() < uav_ids.len()
+        {
+            return Err(format!(
+                "key \"uav_ids\" is {ids_text:?}, expected at most {MAX_UAVS} distinct UAV ids"
+            ));
+        }
+        let steps: u64 = parse(map, "steps", "an unsigned integer")?;
+        if steps > MAX_STEPS {
+            return Err(format!(
+                "key \"steps\" is {steps}, expected at most {MAX_STEPS} (a scenario's bound)"
+            ));
+        }
         Ok(Self {
             scenario: get(map, "scenario")?.to_string(),
             seed: parse(map, "seed", "an unsigned integer")?,
@@ -115,7 +130,7 @@ impl RunInfo {
             sensing: get(map, "sensing")?.to_string(),
             radius_safe_m: positive("radius_safe_m")?,
             period_s: positive("period_s")?,
-            steps: parse(map, "steps", "an unsigned integer")?,
+            steps,
             uav_ids,
         })
     }
@@ -158,6 +173,17 @@ mod tests {
         );
         m.insert("period_s".into(), "-1".into());
         assert!(RunInfo::from_metadata(&m).unwrap_err().contains("> 0"));
+        m.insert("period_s".into(), "0.1".into());
+        m.insert("steps".into(), "18446744073709551615".into());
+        assert!(RunInfo::from_metadata(&m)
+            .unwrap_err()
+            .contains("expected at most 1000000"));
+        m.insert("steps".into(), "50".into());
+        m.insert("uav_ids".into(), "1,2,1".into());
+        assert!(RunInfo::from_metadata(&m)
+            .unwrap_err()
+            .contains("distinct UAV ids"));
+        m.insert("uav_ids".into(), "3,1,2".into());
         m.remove("seed");
         assert!(RunInfo::from_metadata(&m)
             .unwrap_err()

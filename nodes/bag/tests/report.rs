@@ -62,10 +62,15 @@ fn rectangle(y0: f64) -> Vec<State2D> {
     pts
 }
 
+#[derive(Default)]
 struct Run {
     steps: u64,
     skip_cmd: Option<(u32, u64)>,
     stop_after: Option<u64>,
+    /// Hostile copies of step 2's messages before the genuine ones.
+    hostile: bool,
+    /// UAV 1's state of this step only as a hostile copy (x NaN).
+    hostile_only: Option<u64>,
 }
 
 const CMD_LAYERS: [u8; 5] = [
@@ -135,6 +140,26 @@ fn write_run(path: &PathBuf, run: &Run) {
                 ..Default::default()
             });
         }
+        if run.hostile && k == 2 {
+            for o in [
+                Obstacle {
+                    radius: f64::NAN,
+                    ..truth.obstacles[0].clone()
+                },
+                Obstacle {
+                    radius: 1e300,
+                    ..truth.obstacles[0].clone()
+                },
+                Obstacle {
+                    kind: 7,
+                    ..truth.obstacles[0].clone()
+                },
+            ] {
+                let mut hostile = truth.clone();
+                hostile.obstacles[0] = o;
+                w.write("/world/truth", &qos, t, t, &hostile).unwrap();
+            }
+        }
         w.write("/world/truth", &qos, t, t, &truth).unwrap();
         for (id, y, u) in [(1u32, 0.0, 0.1), (2, 100.0, 0.2)] {
             let state = UavState {
@@ -145,8 +170,27 @@ fn write_run(path: &PathBuf, run: &Run) {
                 heading_rate: if k == 0 { 0.0 } else { u },
                 ..Default::default()
             };
-            w.write(&format!("/uav{id}/state"), &qos, t + 1, t, &state)
-                .unwrap();
+            let topic = format!("/uav{id}/state");
+            if run.hostile && k == 2 && id == 1 {
+                let mut nan = state.clone();
+                nan.pose.x = f64::NAN;
+                let mut far = state.clone();
+                far.step = u64::MAX;
+                let mut other = state.clone();
+                other.uav_id = 2;
+                let mut huge = state.clone();
+                huge.pose.heading = 1e300;
+                for h in [nan, far, other, huge] {
+                    w.write(&topic, &qos, t + 1, t, &h).unwrap();
+                }
+            }
+            if run.hostile_only == Some(k) && id == 1 {
+                let mut nan = state.clone();
+                nan.pose.x = f64::NAN;
+                w.write(&topic, &qos, t + 1, t, &nan).unwrap();
+                continue;
+            }
+            w.write(&topic, &qos, t + 1, t, &state).unwrap();
         }
         if run.stop_after == Some(k) {
             // A recorder killed here: no summary (the file is cut below).
@@ -171,6 +215,14 @@ fn write_run(path: &PathBuf, run: &Run) {
                 valid: true,
                 ..Default::default()
             };
+            if run.hostile && k == 2 && id == 2 {
+                let bad = HeadingRateCommand {
+                    layer: 9,
+                    ..cmd.clone()
+                };
+                w.write(&format!("/uav{id}/cmd"), &qos, t + 2, t + 2, &bad)
+                    .unwrap();
+            }
             w.write(&format!("/uav{id}/cmd"), &qos, t + 2, t + 2, &cmd)
                 .unwrap();
         }
@@ -205,6 +257,7 @@ fn metrics_from_a_hand_built_bag() {
             steps: 5,
             skip_cmd: None,
             stop_after: None,
+            ..Run::default()
         },
     );
     let bag = Bag::open(&path).unwrap();
@@ -265,6 +318,7 @@ fn a_missing_command_is_an_error_naming_topic_and_step() {
             steps: 5,
             skip_cmd: Some((2, 2)),
             stop_after: None,
+            ..Run::default()
         },
     );
     let bag = Bag::open(&path).unwrap();
@@ -284,6 +338,7 @@ fn a_killed_recording_reports_its_complete_steps() {
             steps: 5,
             skip_cmd: None,
             stop_after: Some(3),
+            ..Run::default()
         },
     );
     let e = Bag::open(&path).unwrap_err();
@@ -311,6 +366,7 @@ fn a_killed_recording_ends_its_frames_at_the_first_incomplete_step() {
             steps: 5,
             skip_cmd: Some((2, 2)),
             stop_after: Some(4),
+            ..Run::default()
         },
     );
     let r = report(&Bag::recover(&path).unwrap()).unwrap();
@@ -330,6 +386,7 @@ fn a_gap_in_a_finished_bag_is_an_error() {
             steps: 5,
             skip_cmd: Some((1, 1)),
             stop_after: None,
+            ..Run::default()
         },
     );
     let e = report(&Bag::open(&path).unwrap()).unwrap_err();
@@ -358,4 +415,94 @@ fn a_bag_without_run_metadata_is_an_error() {
     let e = report(&Bag::open(&path).unwrap()).unwrap_err();
     assert!(matches!(e, BagError::Metadata { .. }), "{e}");
     assert!(e.to_string().contains("hcas_run"), "{e}");
+}
+
+#[test]
+fn hostile_copies_are_left_out_named_and_counted() {
+    let clean = tmp("clean.mcap");
+    write_run(
+        &clean,
+        &Run {
+            steps: 5,
+            ..Run::default()
+        },
+    );
+    let path = tmp("hostile.mcap");
+    write_run(
+        &path,
+        &Run {
+            steps: 5,
+            hostile: true,
+            ..Run::default()
+        },
+    );
+    let expected = report(&Bag::open(&clean).unwrap()).unwrap();
+    assert!(expected.invalid.is_empty());
+    for bag in [Bag::open(&path).unwrap(), Bag::recover(&path).unwrap()] {
+        let r = report(&bag).unwrap();
+        // The genuine copies are used: the metrics are the clean run's.
+        assert_eq!(r.metrics, expected.metrics);
+        let found: Vec<(String, u64, String)> = r
+            .invalid
+            .iter()
+            .map(|m| (m.topic.clone(), m.step, m.field.clone()))
+            .collect();
+        let want = [
+            ("/uav1/state", 2, "hcas_msgs/msg/UavState.pose.x"),
+            ("/uav1/state", u64::MAX, "step"),
+            ("/uav1/state", 2, "uav_id"),
+            ("/uav1/state", 2, "hcas_msgs/msg/UavState.pose.heading"),
+            ("/uav2/cmd", 2, "hcas_msgs/msg/HeadingRateCommand.layer"),
+            (
+                "/world/truth",
+                2,
+                "hcas_msgs/msg/Obstacle.obstacles[0].radius",
+            ),
+            (
+                "/world/truth",
+                2,
+                "hcas_msgs/msg/Obstacle.obstacles[0].radius",
+            ),
+            (
+                "/world/truth",
+                2,
+                "hcas_msgs/msg/Obstacle.obstacles[0].kind",
+            ),
+        ]
+        .map(|(t, k, f)| (t.to_string(), k, f.to_string()));
+        assert_eq!(found, want);
+        let far = &r.invalid[1];
+        assert_eq!(
+            far.to_string(),
+            format!(
+                "/uav1/state step {}: step: {} is past the run's last step 5",
+                u64::MAX,
+                u64::MAX
+            )
+        );
+    }
+}
+
+#[test]
+fn a_step_with_only_an_invalid_message_is_missing() {
+    let path = tmp("hostile_only.mcap");
+    write_run(
+        &path,
+        &Run {
+            steps: 5,
+            hostile_only: Some(3),
+            ..Run::default()
+        },
+    );
+    let e = report(&Bag::open(&path).unwrap()).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "step 3 is incomplete (missing /uav1/state step 3: its recorded message is \
+             invalid, hcas_msgs/msg/UavState.pose.x: NaN is not finite)"
+        ),
+        "{e}"
+    );
+    // Recovered, the frames end before it.
+    let r = report(&Bag::recover(&path).unwrap()).unwrap();
+    assert_eq!((r.frames, r.partial_steps, r.invalid.len()), (3, 3, 1));
 }

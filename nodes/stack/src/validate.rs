@@ -117,7 +117,10 @@ pub fn obstacle_array(m: &msg::ObstacleArray) -> Result<(), ConvertError> {
     };
     c.len("obstacles", m.obstacles.len())?;
     for (i, o) in m.obstacles.iter().enumerate() {
-        convert::obstacle(o)?;
+        convert::obstacle(o).map_err(|e| ConvertError {
+            field: format!("obstacles[{i}].{}", e.field),
+            ..e
+        })?;
         c.within(&format!("obstacles[{i}].x"), o.x, MAX_ABS_COORDINATE_M)?;
         c.within(&format!("obstacles[{i}].y"), o.y, MAX_ABS_COORDINATE_M)?;
         c.within(&format!("obstacles[{i}].vx"), o.vx, MAX_SPEED_M_S)?;

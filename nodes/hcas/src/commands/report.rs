@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::{anyhow, Context, Result};
-use hcas_bag::{report, run_frames, Bag};
+use hcas_bag::{report, run_frames, Bag, InvalidMessage};
 use hcas_core::path::ClosedPath;
 use hcas_experiment::table;
 
@@ -69,6 +69,9 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
     if let Some(why) = bag.recovery().and_then(|rec| rec.stopped_by.as_deref()) {
         println!("recovery stopped at {why}\n");
     }
+    if !r.invalid.is_empty() {
+        print!("{}", invalid_summary(&r.invalid));
+    }
     print!("{}", table::run_table(&r.metrics));
     if let Some(out) = plot {
         let f = run_frames(&bag).map_err(|e| anyhow!("{e}"))?;
@@ -78,4 +81,31 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
         println!("\nplot written to {}", out.display());
     }
     Ok(())
+}
+
+/// The invalid messages a report left out, counted by topic and field, each with the
+/// first one's step and problem.
+fn invalid_summary(invalid: &[InvalidMessage]) -> String {
+    let mut groups: Vec<(&InvalidMessage, usize)> = Vec::new();
+    for m in invalid {
+        match groups
+            .iter_mut()
+            .find(|(g, _)| g.topic == m.topic && g.field == m.field)
+        {
+            Some((_, n)) => *n += 1,
+            None => groups.push((m, 1)),
+        }
+    }
+    let mut out = format!(
+        "left out {} invalid recorded message(s), as a node would:\n",
+        invalid.len()
+    );
+    for (m, n) in groups {
+        out.push_str(&format!(
+            "  {} {}: {n} (first at step {}: {})\n",
+            m.topic, m.field, m.step, m.problem
+        ));
+    }
+    out.push('\n');
+    out
 }
