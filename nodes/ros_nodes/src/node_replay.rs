@@ -1,6 +1,13 @@
 //! `hcas replay --node`: a per-UAV node's step run over its recorded inputs, fed from
 //! a bag instead of DDS through the same declaration and [`Inbox`] as the live node
-//! (lockstep), each step's outputs compared with the recorded ones.
+//! (lockstep, every input checked as the live node checks it), each step's outputs
+//! compared with the recorded ones.
+//!
+//! A step of the run that cannot be compared is skipped and named with its reason: an
+//! input of it not recorded (or recorded but rejected), or an output of it not
+//! recorded. The node then goes on with the next step, as a live node whose input
+//! never came would not, so steps after a skip are compared against a node that
+//! missed one step.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -14,7 +21,7 @@ use hcas_stack::fleet_params::{SteppingMode, SteppingParams, UavParams};
 use crate::arbiter::ArbiterNode;
 use crate::conflict_detector::ConflictDetectorNode;
 use crate::dmpc_controller::DmpcControllerNode;
-use crate::host::{Inbox, StepNode, Stepping};
+use crate::host::{Inbox, Offer, Outputs, StepNode, Stepping};
 use crate::messages::{decode_cdr, Message};
 use crate::params::{
     ArbiterNodeParams, DetectorNodeParams, DmpcNodeParams, PlannerNodeParams, ReactiveNodeParams,
@@ -35,13 +42,18 @@ pub struct RecordedRun<'a> {
     pub params: UavParams,
     /// Its original reference path (needed by `path_planner` only).
     pub path: Option<ClosedPath>,
+    /// The steps the run flew (`hcas_run`): a message stamped later is not of the run.
+    pub steps: u64,
 }
 
 /// What `replay --node` found.
 #[derive(Debug, Clone, Default)]
 pub struct NodeReplay {
-    /// Steps replayed and compared.
-    pub steps: u64,
+    /// Steps replayed whose every output was compared with its recorded message.
+    pub compared: u64,
+    /// `(step, why)` of each step up to the last recorded first output that was not
+    /// compared, in step order.
+    pub skipped: Vec<(u64, String)>,
     /// `(step, "topic field: recorded …, replayed …")` of each differing step.
     pub differences: Vec<(u64, String)>,
 }
@@ -117,8 +129,7 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
         timeout: Duration::from_secs(1),
         deadline: Duration::from_secs(1),
     };
-    let mut inbox = Inbox::new(spec, stepping, run.uav, run.fleet.clone(), names.clone())?;
-    let now = Instant::now();
+    let inbox = Inbox::new(spec, stepping, run.uav, run.fleet.clone(), names.clone())?;
     // The recorded outputs of this UAV, by output and step (first copy of each).
     let mut recorded: Vec<BTreeMap<u64, Message>> = vec![BTreeMap::new(); spec.outputs.len()];
     let out_names: Vec<String> = spec
@@ -133,13 +144,15 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
             continue;
         };
         let msg = decode(bag_path, &m.channel.topic, &m.channel.type_name, &m.data)?;
-        if let Some(key) = msg.step_key().filter(|k| k.uav_id == run.uav) {
+        if let Some(key) = msg
+            .step_key()
+            .filter(|k| k.uav_id == run.uav && k.step <= run.steps)
+        {
             recorded[i].entry(key.step).or_insert(msg);
         }
     }
-    // Steps the node ran: those with a recorded first output.
-    let ran = &recorded[0];
-    let Some(&last) = ran.keys().next_back() else {
+    // The steps to compare: up to the last with a recorded first output.
+    let Some(&last) = recorded[0].keys().next_back() else {
         bail!(
             "{}: no {} of UAV {} recorded: nothing to compare",
             bag_path.display(),
@@ -147,10 +160,17 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
             run.uav
         );
     };
-    let mut node = N::new(params)?;
-    let mut out = NodeReplay::default();
-    // Recorded inputs the node would not take, by step: the first reason of each.
-    let mut rejected: BTreeMap<u64, String> = BTreeMap::new();
+    let mut r = Replay {
+        node: N::new(params)?,
+        inbox,
+        now: Instant::now(),
+        last,
+        bag_path,
+        recorded,
+        out_names,
+        rejected: BTreeMap::new(),
+        out: NodeReplay::default(),
+    };
     let topics: Vec<&str> = names.iter().map(String::as_str).collect();
     // The inputs in recorded order, each step run as soon as its inputs are in, as
     // the live node does (offered all at once, most would be steps far ahead).
@@ -160,59 +180,135 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
             continue;
         };
         let msg = decode(bag_path, &m.channel.topic, &m.channel.type_name, &m.data)?;
-        let step = msg.step_key().map(|k| k.step);
+        let Some(step) = msg.step_key().map(|k| k.step) else {
+            continue;
+        };
+        if step > run.steps {
+            r.reject(
+                step,
+                format!(
+                    "{} step {step}: past the run's last step {}",
+                    m.channel.topic, run.steps
+                ),
+            );
+            continue;
+        }
         // The first copy of each step is kept: later ones are lockstep resends.
-        let offer = inbox.offer(i, msg, now);
-        if let (Some(reason), Some(step)) = (offer.rejection(), step) {
+        let offer = loop {
+            match r.inbox.offer(i, msg.clone(), r.now) {
+                // The step waited for got no input for MAX_STEPS_AHEAD steps: it
+                // never will. (Steps are at most run.steps: this ends.)
+                Offer::TooFarAhead(_) if r.inbox.next_step().is_some_and(|k| k <= r.last) => {
+                    r.skip()?
+                }
+                offer => break offer,
+            }
+        };
+        if let Some(reason) = offer.rejection() {
             let detail = match &offer {
-                crate::host::Offer::Invalid(e) => e.to_string(),
+                Offer::Invalid(e) => e.to_string(),
                 _ => reason.to_string(),
             };
-            rejected
-                .entry(step)
-                .or_insert_with(|| format!("{} step {step}: {detail}", m.channel.topic));
+            r.reject(step, format!("{} step {step}: {detail}", m.channel.topic));
         }
-        while let Some(k) = inbox.ready(now).filter(|&k| k <= last) {
-            let outputs = node
-                .step(&inbox.inputs(k, None))
-                .with_context(|| format!("{}: step {k}", bag_path.display()))?;
-            if ran.contains_key(&k) {
-                for (topic, replayed) in outputs.iter() {
-                    let i = spec
-                        .output(topic)
-                        .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
-                    let rec = recorded[i].get(&k).ok_or_else(|| {
-                        anyhow!(
-                            "{}: {} has no message of UAV {} step {k}",
-                            bag_path.display(),
-                            out_names[i],
-                            run.uav
-                        )
-                    })?;
-                    if let Some(d) = diff_value("", &rec.to_json(), &replayed.to_json()) {
-                        out.differences.push((k, format!("{} {d}", out_names[i])));
-                        break;
-                    }
-                }
-                out.steps += 1;
+        r.run_ready()?;
+    }
+    // Steps left without an input: skipped, the later ones run.
+    while r.inbox.next_step().is_some_and(|k| k <= r.last) {
+        r.skip()?;
+    }
+    Ok(r.out)
+}
+
+/// The state of one replay.
+struct Replay<'a, N: StepNode> {
+    node: N,
+    inbox: Inbox,
+    now: Instant,
+    /// The last step to run.
+    last: u64,
+    bag_path: &'a Path,
+    recorded: Vec<BTreeMap<u64, Message>>,
+    out_names: Vec<String>,
+    /// Recorded inputs the node would not take, by step: the first reason of each.
+    rejected: BTreeMap<u64, String>,
+    out: NodeReplay,
+}
+
+impl<N: StepNode> Replay<'_, N> {
+    fn reject(&mut self, step: u64, why: String) {
+        self.rejected.entry(step).or_insert(why);
+    }
+
+    /// Runs every step whose inputs are in, comparing its outputs.
+    fn run_ready(&mut self) -> Result<()> {
+        while let Some(k) = self.inbox.ready(self.now).filter(|&k| k <= self.last) {
+            let outputs = self
+                .node
+                .step(&self.inbox.inputs(k, None))
+                .with_context(|| format!("{}: step {k}", self.bag_path.display()))?;
+            self.compare(k, &outputs)?;
+            self.inbox.done(k, outputs, self.now);
+        }
+        Ok(())
+    }
+
+    /// Compares step k's outputs with the recorded ones, or skips the step when one
+    /// is not recorded.
+    fn compare(&mut self, k: u64, outputs: &Outputs) -> Result<()> {
+        let spec = N::SPEC;
+        let mut pairs = Vec::new();
+        let mut unrecorded = Vec::new();
+        for (topic, replayed) in outputs.iter() {
+            let i = spec
+                .output(topic)
+                .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
+            match self.recorded[i].get(&k) {
+                Some(rec) => pairs.push((i, rec, replayed)),
+                None => unrecorded.push(self.out_names[i].as_str()),
             }
-            inbox.done(k, outputs, now);
         }
+        if !unrecorded.is_empty() {
+            self.out
+                .skipped
+                .push((k, format!("no {} recorded", unrecorded.join(", "))));
+            return Ok(());
+        }
+        let published: Vec<usize> = pairs.iter().map(|(i, ..)| *i).collect();
+        let difference = pairs
+            .iter()
+            .find_map(|(i, rec, replayed)| {
+                diff_value("", &rec.to_json(), &replayed.to_json())
+                    .map(|d| format!("{} {d}", self.out_names[*i]))
+            })
+            .or_else(|| {
+                (0..self.recorded.len())
+                    .find(|i| !published.contains(i) && self.recorded[*i].contains_key(&k))
+                    .map(|i| format!("{}: recorded a message, replayed none", self.out_names[i]))
+            });
+        if let Some(d) = difference {
+            self.out.differences.push((k, d));
+        }
+        self.out.compared += 1;
+        Ok(())
     }
-    if let Some(k) = inbox
-        .next_step()
-        .filter(|&k| ran.range(k..).next().is_some())
-    {
-        let why = rejected
-            .get(&k)
-            .map_or(String::new(), |r| format!(" (rejected: {r})"));
-        bail!(
-            "{}: step {k} cannot be replayed: no message on {} for it{why}",
-            bag_path.display(),
-            inbox.missing(k).join(", ")
-        );
+
+    /// Skips the step waited for (an input of it is missing), then runs what is ready.
+    fn skip(&mut self) -> Result<()> {
+        let Some(k) = self.inbox.next_step() else {
+            return Ok(());
+        };
+        let why = match self.rejected.get(&k) {
+            Some(r) => format!(
+                "no {} recorded; rejected: {r}",
+                self.inbox.missing(k).join(", ")
+            ),
+            None => format!("no {} recorded", self.inbox.missing(k).join(", ")),
+        };
+        self.out.skipped.push((k, why));
+        self.inbox.done(k, Outputs::default(), self.now);
+        self.run_ready()
     }
-    Ok(out)
 }
 
 /// The first field where two messages (as JSON) differ, as `field: recorded X,

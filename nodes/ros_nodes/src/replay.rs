@@ -114,10 +114,30 @@ impl TypeVisitor for MakePublisher<'_> {
     }
 }
 
+/// Slowest and fastest `rate`.
+pub const MIN_RATE: f64 = 0.001;
+pub const MAX_RATE: f64 = 1000.0;
+/// Longest time from a bag's first message to another that replay schedules \[s\]:
+/// 10⁷ s, the longest run (`hcas_core::scenario::MAX_STEPS` steps of the longest
+/// period, 10 s).
+pub const MAX_SPAN_S: f64 = 1.0e7;
+
+/// When a message logged `offset_ns` after the first goes out, at `rate`; `None`
+/// past [`MAX_SPAN_S`] (a corrupted log time).
+fn send_time(offset_ns: u64, rate: f64) -> Option<Duration> {
+    let recorded_s = offset_ns as f64 * 1e-9;
+    (recorded_s <= MAX_SPAN_S)
+        .then(|| Duration::try_from_secs_f64(recorded_s / rate).ok())
+        .flatten()
+}
+
 /// Replays `bag` (see the module docs) until its last message or `shutdown`.
 pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Result<ReplayStats> {
-    if !(cfg.rate > 0.0 && cfg.rate.is_finite()) {
-        bail!("--rate {}: expected a number > 0", cfg.rate);
+    if !(MIN_RATE..=MAX_RATE).contains(&cfg.rate) {
+        bail!(
+            "--rate {}: expected a number in [{MIN_RATE}, {MAX_RATE}]",
+            cfg.rate
+        );
     }
     let path = bag.path().display().to_string();
     for t in &cfg.topics {
@@ -205,7 +225,17 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
         let t0 = *first.get_or_insert(m.log_time_ns);
         let offset = m.log_time_ns.saturating_sub(t0);
         last = offset;
-        let at = start + Duration::from_secs_f64(offset as f64 * 1e-9 / cfg.rate);
+        let at = send_time(offset, cfg.rate)
+            .and_then(|d| start.checked_add(d))
+            .ok_or_else(|| {
+                anyhow!(
+                    "{path}: message {} on {} was logged {} s after the first, more than \
+                     {MAX_SPAN_S} s: not a run's timing",
+                    m.sequence,
+                    m.channel.topic,
+                    offset as f64 * 1e-9
+                )
+            })?;
         tokio::select! {
             _ = tokio::time::sleep_until(at) => {}
             _ = shutdown.wait() => { stats.interrupted = true; break; }
@@ -222,4 +252,18 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
     drop(pubs);
     node.shutdown().await;
     Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn send_times_scale_and_a_corrupted_log_time_is_refused() {
+        assert_eq!(send_time(2_000_000_000, 2.0), Some(Duration::from_secs(1)));
+        // The longest span at the slowest rate still schedules.
+        assert!(send_time(10_000_000_000_000_000, MIN_RATE).is_some());
+        // A log time at u64::MAX ns (584 years) overflowed Duration::from_secs_f64.
+        assert_eq!(send_time(u64::MAX, MIN_RATE), None);
+    }
 }

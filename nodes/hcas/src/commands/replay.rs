@@ -15,6 +15,9 @@ use crate::cli::ReplayArgs;
 use crate::commands::report::open_bag;
 use crate::inputs::InputFiles;
 
+/// Longest `--delay` \[s\].
+const MAX_DELAY_S: f64 = 3600.0;
+
 pub fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
     if let Some(node) = a.node {
         let uav = a
@@ -25,21 +28,30 @@ pub fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
         for (k, d) in &r.differences {
             println!("step {k}: {d}");
         }
+        let skipped = skipped_summary(&r.skipped);
+        if r.compared == 0 {
+            bail!("{}: no step compared{skipped}", a.bag.display());
+        }
         return Ok(match r.differences.first() {
             None => {
+                let steps = if r.skipped.is_empty() {
+                    "steps replayed"
+                } else {
+                    "steps replayed and compared"
+                };
                 println!(
-                    "{}: {} steps replayed, no difference from the recorded outputs",
+                    "{}: {} {steps}, no difference from the recorded outputs{skipped}",
                     a.bag.display(),
-                    r.steps
+                    r.compared
                 );
                 std::process::ExitCode::SUCCESS
             }
             Some((k, d)) => {
                 println!(
-                    "{}: {} of {} steps differ; first at step {k}: {d}",
+                    "{}: {} of {} steps differ; first at step {k}: {d}{skipped}",
                     a.bag.display(),
                     r.differences.len(),
-                    r.steps
+                    r.compared
                 );
                 std::process::ExitCode::from(1)
             }
@@ -58,8 +70,11 @@ pub fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
                 .with_context(|| format!("--remap {r}: expected FROM:=TO"))
         })
         .collect::<Result<Vec<_>>>()?;
-    if !(a.delay >= 0.0 && a.delay.is_finite()) {
-        anyhow::bail!("--delay {}: expected seconds ≥ 0", a.delay);
+    if !(0.0..=MAX_DELAY_S).contains(&a.delay) {
+        anyhow::bail!(
+            "--delay {}: expected seconds in [0, {MAX_DELAY_S}]",
+            a.delay
+        );
     }
     let bag = open_bag(&a.bag, false)?;
     let cfg = hcas_ros_nodes::replay::ReplayConfig {
@@ -160,8 +175,27 @@ pub fn replay_node(
             fleet: run.uav_ids.clone(),
             params: up,
             path,
+            steps: run.steps,
         },
     )
+}
+
+/// `; N skipped: step k (why), …` (the first ten named), or nothing.
+fn skipped_summary(skipped: &[(u64, String)]) -> String {
+    const NAMED: usize = 10;
+    if skipped.is_empty() {
+        return String::new();
+    }
+    let named: Vec<String> = skipped
+        .iter()
+        .take(NAMED)
+        .map(|(k, why)| format!("step {k} ({why})"))
+        .collect();
+    let more = match skipped.len().saturating_sub(NAMED) {
+        0 => String::new(),
+        n => format!(", and {n} more"),
+    };
+    format!("; {} skipped: {}{more}", skipped.len(), named.join(", "))
 }
 
 /// `--node NODE`: a per-UAV node (the simulator has no recorded inputs).
