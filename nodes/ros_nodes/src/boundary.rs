@@ -65,6 +65,32 @@ impl Rejections {
     }
 }
 
+/// Consecutive failed reads of a subscription, and when to pause: a sample that does not
+/// decode is consumed by the reader, so a flood of them is read at full speed (pausing
+/// at each let them push the legitimate samples out of the reader's keep-last cache);
+/// only a reader failing [`ReadFailures::PAUSE_AFTER`] times in a row, which may not be
+/// moving, pauses (10 ms) so that it cannot spin.
+#[derive(Debug, Default)]
+pub struct ReadFailures(u32);
+
+impl ReadFailures {
+    /// Failures in a row before a pause.
+    pub const PAUSE_AFTER: u32 = 1000;
+    /// The pause.
+    pub const PAUSE: std::time::Duration = std::time::Duration::from_millis(10);
+
+    /// A read succeeded.
+    pub fn succeeded(&mut self) {
+        self.0 = 0;
+    }
+
+    /// A read failed: the pause due, if any.
+    pub fn failed(&mut self) -> Option<std::time::Duration> {
+        self.0 = self.0.saturating_add(1);
+        (self.0 % Self::PAUSE_AFTER == 0).then_some(Self::PAUSE)
+    }
+}
+
 /// Samples from writers the graph has not named yet, kept until it does: at most this
 /// many (the oldest dropped past it, as `unidentified writer`).
 pub const MAX_HELD: usize = 1024;
@@ -182,6 +208,27 @@ impl<T> Gate<T> {
     pub fn held(&self) -> usize {
         self.held.len()
     }
+
+    /// `; N samples held from W writers that no ros_discovery_info names`, or "" when
+    /// none is held: what a lockstep timeout error adds.
+    pub fn held_note(&self) -> String {
+        if self.held.is_empty() {
+            return String::new();
+        }
+        let mut writers: Vec<&Gid> = self.held.iter().map(|h| &h.writer).collect();
+        writers.sort();
+        writers.dedup();
+        format!(
+            "; {} samples held from {} writer(s) that no ros_discovery_info names ({})",
+            self.held.len(),
+            writers.len(),
+            writers
+                .iter()
+                .map(|w| format!("{w:?}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
 }
 
 fn decide<T>(writers: &mut Writers, input: usize, uav_id: u32, name: &str, sample: T) -> Admit<T> {
@@ -208,6 +255,20 @@ mod tests {
     fn gate() -> Gate<&'static str> {
         let inputs = ["/uav1/cmd/dmpc".to_string(), "/fleet/intent".to_string()];
         Gate::new(Writers::new(&inputs, &[1, 2], &[]).unwrap())
+    }
+
+    #[test]
+    fn only_a_long_run_of_failed_reads_pauses() {
+        let mut f = ReadFailures::default();
+        for _ in 1..ReadFailures::PAUSE_AFTER {
+            assert_eq!(f.failed(), None);
+        }
+        assert_eq!(f.failed(), Some(ReadFailures::PAUSE));
+        assert_eq!(f.failed(), None);
+        f.succeeded();
+        for _ in 1..ReadFailures::PAUSE_AFTER {
+            assert_eq!(f.failed(), None);
+        }
     }
 
     #[test]

@@ -277,9 +277,11 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
         let sub = Arc::clone(self);
         tokio::spawn(async move {
             let mut unreadable = 0u64;
+            let mut failures = crate::boundary::ReadFailures::default();
             loop {
                 match sub.recv_with_info().await {
                     Ok((m, info)) => {
+                        failures.succeeded();
                         let now = wall_ns();
                         let log_ns = info
                             .received_timestamp()
@@ -321,7 +323,9 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
                         if crate::boundary::warning_due(unreadable) {
                             tracing::warn!("recorder: {e} ({unreadable} unreadable so far)");
                         }
-                        tokio::time::sleep(Duration::from_millis(50)).await;
+                        if let Some(p) = failures.failed() {
+                            tokio::time::sleep(p).await;
+                        }
                     }
                 }
             }

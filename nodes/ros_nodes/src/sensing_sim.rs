@@ -225,7 +225,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
                     }
                     if step_started.elapsed().as_secs_f64() > p.stepping.timeout_s {
                         let missing: Vec<&str> = io.iter().zip(&cmds).filter(|(_, c)| c.is_none()).map(|(u, _)| u.cmd.topic()).collect();
-                        bail!("{}: no message on {} for step {k} within {} s (lockstep; stepping.timeout_s)", node.fully_qualified_name(), missing.join(", "), p.stepping.timeout_s);
+                        bail!("{}: no message on {} for step {k} within {} s (lockstep; stepping.timeout_s){}", node.fully_qualified_name(), missing.join(", "), p.stepping.timeout_s, gate.held_note());
                     }
                     publish_step(&sim, k, &clock_pub, &truth_pub, &io, period, v.speed_m_s).await?;
                     resend += RESEND;

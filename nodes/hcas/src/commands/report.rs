@@ -6,6 +6,7 @@ use anyhow::{anyhow, Context, Result};
 use hcas_bag::{report, run_frames, Bag, InvalidMessage};
 use hcas_core::path::ClosedPath;
 use hcas_experiment::table;
+use hcas_ros_nodes::diagnostics;
 
 use crate::cli::ReportArgs;
 use crate::drawing;
@@ -73,6 +74,12 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
         print!("{}", invalid_summary(&r.invalid));
     }
     print!("{}", table::run_table(&r.metrics));
+    // What the nodes of a DDS run rejected at their boundary (their last `/diagnostics`).
+    match diagnostics::bag_rejections(&bag) {
+        Ok(Some(nodes)) => print!("\n{}", diagnostics::rejections_table(&nodes)),
+        Ok(None) => {}
+        Err(e) => println!("\n/diagnostics: not readable ({e})"),
+    }
     if let Some(out) = plot {
         let f = run_frames(&bag).map_err(|e| anyhow!("{e}"))?;
         let paths: Vec<(u32, &ClosedPath)> = f.uav_ids.iter().copied().zip(&f.references).collect();

@@ -1,7 +1,7 @@
 //! A [`StepNode`] over DDS.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
 use futures::future::BoxFuture;
@@ -12,7 +12,7 @@ use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 use super::{stepping, Inbox, Offer, StepNode, UavNodeParams};
-use crate::boundary::{Admit, Gate, Rejections, FOREIGN_WRITER, UNIDENTIFIED_WRITER};
+use crate::boundary::{Admit, Gate, ReadFailures, Rejections, FOREIGN_WRITER, UNIDENTIFIED_WRITER};
 use crate::diagnostics::Reporter;
 use crate::messages::{with_type, Message, Stamped, TypeVisitor};
 use crate::writers::Writers;
@@ -39,18 +39,21 @@ impl<M: RosMessage + Stamped> Forward for Subscription<M> {
     ) -> JoinHandle<()> {
         let sub = Arc::new(*self);
         tokio::spawn(async move {
+            let mut failures = ReadFailures::default();
             loop {
                 let arrival = match sub.recv_with_info().await {
-                    Ok((m, info)) => Ok((Arc::new(m) as Message, info.publisher_gid())),
+                    Ok((m, info)) => {
+                        failures.succeeded();
+                        Ok((Arc::new(m) as Message, info.publisher_gid()))
+                    }
                     Err(e) => Err(e.to_string()),
                 };
-                let failed = arrival.is_err();
+                let pause = arrival.is_err().then(|| failures.failed()).flatten();
                 if tx.send((index, arrival)).is_err() {
                     return;
                 }
-                if failed {
-                    // A reader that keeps failing must not spin.
-                    tokio::time::sleep(Duration::from_millis(10)).await;
+                if let Some(p) = pause {
+                    tokio::time::sleep(p).await;
                 }
             }
         })
@@ -227,7 +230,7 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
                 }
                 _ = tokio::time::sleep_until(deadline.unwrap_or_else(tokio::time::Instant::now)), if deadline.is_some() => {}
                 _ = tokio::time::sleep_until(timeout.unwrap_or_else(tokio::time::Instant::now)), if timeout.is_some() => {
-                    return Err(inbox.timeout_error(&fqn));
+                    return Err(anyhow!("{:#}{}", inbox.timeout_error(&fqn), gate.held_note()));
                 }
             }
         }
