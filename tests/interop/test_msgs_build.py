@@ -82,6 +82,8 @@ def parse_msg(package, path):
                 constants[name] = value.lower() in ("true", "1")
             elif msg_type.startswith("float"):
                 constants[name] = float(value)
+            elif msg_type == "byte":  # rosidl's Python maps byte to a 1-byte bytes
+                constants[name] = bytes([int(value, 0)])
             else:
                 constants[name] = int(value, 0)
         else:
