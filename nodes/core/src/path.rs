@@ -30,20 +30,38 @@ pub enum PathError {
     NonFinite(usize),
     #[error("point {0} lies beyond {max:e} m of the origin", max = MAX_ABS_COORDINATE_M)]
     OutOfRange(usize),
+    #[error("point {0} has a coordinate of magnitude below {min:e} m other than 0", min = MIN_ABS_COORDINATE_M)]
+    Tiny(usize),
+    #[error("the path would have {0:e} samples, more than {max}: a longer lap or a finer spacing than any scenario", max = MAX_SAMPLES)]
+    TooManySamples(f64),
 }
 
 /// Largest |x|, |y| of a path point \[m\] (10,000 km: beyond any scenario; the
 /// geometry library's bounding volumes overflow long before `f64::MAX`).
 pub const MAX_ABS_COORDINATE_M: f64 = 1.0e7;
 
-/// The first point that is not finite, or lies beyond [`MAX_ABS_COORDINATE_M`].
+/// Smallest |x|, |y| of a path point other than 0 \[m\]: differences of smaller
+/// (near-subnormal) coordinates overflow the bounding-volume build of the geometry
+/// library, which then panics indexing its bins.
+pub const MIN_ABS_COORDINATE_M: f64 = 1.0e-290;
+
+/// Most samples a built path has (2¹⁸: a lap of 498 km at the paper's 1.9 m, 300
+/// paper laps); a path takes about 200 bytes a sample with its bounding volumes.
+pub const MAX_SAMPLES: usize = 1 << 18;
+
+/// The first point that is not finite, lies beyond [`MAX_ABS_COORDINATE_M`] or has a
+/// coordinate below [`MIN_ABS_COORDINATE_M`] other than 0.
 fn check_points(points: &[Point2<f64>]) -> Result<(), PathError> {
+    let tiny = |v: f64| v != 0.0 && v.abs() < MIN_ABS_COORDINATE_M;
     for (i, p) in points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite()) {
             return Err(PathError::NonFinite(i));
         }
         if p.x.abs() > MAX_ABS_COORDINATE_M || p.y.abs() > MAX_ABS_COORDINATE_M {
             return Err(PathError::OutOfRange(i));
+        }
+        if tiny(p.x) || tiny(p.y) {
+            return Err(PathError::Tiny(i));
         }
     }
     Ok(())
@@ -101,7 +119,11 @@ impl ClosedPath {
             total += (pts[(i + 1) % n] - pts[i]).norm();
             cumulative.push(total);
         }
-        let count = (total / spacing_m).round().max(3.0) as usize;
+        let count = (total / spacing_m).round().max(3.0);
+        if count > MAX_SAMPLES as f64 {
+            return Err(PathError::TooManySamples(count));
+        }
+        let count = count as usize;
         let spacing = total / count as f64;
         let mut samples = Vec::with_capacity(count);
         let mut seg = 0;
@@ -160,7 +182,14 @@ impl ClosedPath {
             let left = Vector2::new(-d_in.y, d_in.x) * turn.signum();
             let centre = start + left * corner_radius_m;
             let a0 = (start - centre).y.atan2((start - centre).x);
-            let steps = ((turn.abs() * corner_radius_m / (spacing_m / 4.0)).ceil() as usize).max(2);
+            // The arcs are sampled 4× finer than the path, then resampled.
+            let steps = (turn.abs() * corner_radius_m / (spacing_m / 4.0)).ceil();
+            if dense.len() as f64 + steps > (4 * MAX_SAMPLES) as f64 {
+                return Err(PathError::TooManySamples(
+                    (dense.len() as f64 + steps) / 4.0,
+                ));
+            }
+            let steps = (steps as usize).max(2);
             for k in 0..=steps {
                 let a = a0 + turn * k as f64 / steps as f64;
                 dense.push(centre + Vector2::new(a.cos(), a.sin()) * corner_radius_m);
@@ -272,8 +301,15 @@ impl ClosedPath {
 
     /// The closest sample to `p` within `length_m` of path ahead of arc length
     /// `from_s_m`: its distance from `p` \[m\] and how far ahead it lies \[m\].
+    /// Beyond one lap the samples repeat: at most one lap is searched.
     pub fn closest_ahead(&self, from_s_m: f64, length_m: f64, p: &Point2<f64>) -> (f64, f64) {
-        let samples = (length_m / self.spacing_m).ceil() as usize;
+        let samples = (length_m / self.spacing_m).ceil();
+        let lap = self.points.len();
+        let samples = if samples > lap as f64 {
+            lap
+        } else {
+            samples as usize
+        };
         (0..=samples)
             .map(|j| {
                 let ahead = j as f64 * self.spacing_m;
@@ -401,5 +437,69 @@ mod tests {
             ClosedPath::from_polygon(&square()[..2], 1.0).unwrap_err(),
             PathError::TooFewPoints(2)
         );
+    }
+
+    #[test]
+    fn a_path_of_too_many_samples_is_an_error_not_an_allocation() {
+        // 400 m of square at 1 µm would be 4·10⁸ samples (80 GB).
+        assert_eq!(
+            ClosedPath::from_polygon(&square(), 1e-6).unwrap_err(),
+            PathError::TooManySamples(4e8)
+        );
+        assert!(matches!(
+            ClosedPath::rounded_polygon(&square(), 20.0, 1e-9),
+            Err(PathError::TooManySamples(_))
+        ));
+        // 1,000 km sides at 1.9 m: 2.1·10⁶ samples.
+        let big: Vec<_> = square()
+            .iter()
+            .map(|p| Point2::new(p.x * 1e4, p.y * 1e4))
+            .collect();
+        assert!(matches!(
+            ClosedPath::from_polygon(&big, 1.9),
+            Err(PathError::TooManySamples(_))
+        ));
+        assert!(ClosedPath::from_polygon(&square(), 400.0 / MAX_SAMPLES as f64).is_ok());
+    }
+
+    #[test]
+    fn closest_ahead_searches_at_most_one_lap() {
+        let p = ClosedPath::from_polygon(&square(), 1.0).unwrap();
+        let q = Point2::new(60.0, 5.0);
+        // 1.14e44 m ahead took for ever (a sample every metre).
+        assert_eq!(
+            p.closest_ahead(0.0, 1.14e44, &q),
+            p.closest_ahead(0.0, 400.0, &q)
+        );
+        assert_eq!(
+            p.closest_ahead(0.0, f64::INFINITY, &q),
+            p.closest_ahead(0.0, 400.0, &q)
+        );
+        assert_eq!(
+            p.closest_ahead(0.0, f64::NAN, &q),
+            p.closest_ahead(0.0, 0.0, &q)
+        );
+    }
+
+    #[test]
+    fn near_subnormal_coordinates_are_an_error_not_a_panic() {
+        // The geometry library's bounding-volume build indexed bin usize::MAX.
+        let samples = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(0.0, 0.0),
+            Point2::new(2.2250738585072014e-308, 0.0),
+        ];
+        assert_eq!(
+            ClosedPath::from_uniform_samples(samples, 1.9).unwrap_err(),
+            PathError::Tiny(2)
+        );
+        let mut v = square();
+        v[1].y = -1e-300;
+        assert_eq!(
+            ClosedPath::from_polygon(&v, 1.0).unwrap_err(),
+            PathError::Tiny(1)
+        );
+        v[1].y = -1e-17;
+        assert!(ClosedPath::from_polygon(&v, 1.0).is_ok());
     }
 }
