@@ -450,3 +450,37 @@ fn a_flipped_bit_in_a_message_is_a_crc_error_at_open() {
     // The untouched bag opens.
     Bag::open_bytes(&path, bytes).unwrap();
 }
+
+/// The sample bag of the repository.
+fn sample() -> Vec<u8> {
+    std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../bags/paper-sample.mcap"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn a_corrupt_length_prefix_is_an_error_not_a_gigabyte_reservation() {
+    // The metadata record's map length at byte 82 set to 0x7fffffff: the mcap parser
+    // reserved 2 GiB for the key that followed, at open and at recovery alike.
+    let mut bytes = sample();
+    bytes[82..86].copy_from_slice(&0x7fff_ffffu32.to_le_bytes());
+    for e in [
+        Bag::open_bytes("x.mcap", bytes.clone()).unwrap_err(),
+        Bag::recover_bytes("x.mcap", &bytes).unwrap_err(),
+    ] {
+        assert!(
+            matches!(&e, BagError::Malformed { problem, .. } if problem.contains("bytes at byte")),
+            "{e}"
+        );
+    }
+    // A channel's metadata string length in the summary (its high byte set): the CRC
+    // check, now before the summary is parsed, refuses it.
+    let mut bytes = sample();
+    let at = bytes.len() - 10_945;
+    bytes[at] = 64;
+    let e = Bag::open_bytes("x.mcap", bytes.clone()).unwrap_err();
+    assert!(e.to_string().contains("CRC"), "{e}");
+    assert!(Bag::recover_bytes("x.mcap", &bytes).is_ok());
+}

@@ -29,9 +29,12 @@ impl Bag {
     pub fn open_bytes(path: impl Into<PathBuf>, bytes: Vec<u8>) -> Result<Self> {
         let path = path.into();
         let library = check_header(&path, &bytes)?;
+        check_finished(&path, &bytes)?;
+        // CRCs before the summary is parsed: a flipped bit in a length there made the
+        // parser reserve a gigabyte.
+        check_crcs(&path, &bytes)?;
         let summary = read_summary(&path, &bytes)?;
         check_chunk_indexes(&path, bytes.len() as u64, &summary)?;
-        check_crcs(&path, &bytes)?;
         let metadata = metadata_records(&path, &bytes, &summary)?;
         let mut channels = channels_of(&summary);
         let by_id = index(&mut channels);
@@ -87,13 +90,29 @@ fn check_crcs(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// The summary section of a finished bag (after its footer and end magic).
-fn read_summary(path: &Path, bytes: &[u8]) -> Result<Summary> {
+/// Whether the file ends with a footer and the end magic.
+fn check_finished(path: &Path, bytes: &[u8]) -> Result<()> {
     if bytes.len() < 2 * MAGIC.len() + 29 || !bytes.ends_with(MAGIC) {
         return Err(BagError::Unfinished {
             path: path.to_path_buf(),
             detail: "no footer and end magic".into(),
         });
+    }
+    Ok(())
+}
+
+/// The summary section of a finished bag (after its footer and end magic, see
+/// [`check_finished`]).
+fn read_summary(path: &Path, bytes: &[u8]) -> Result<Summary> {
+    let footer = bytes.len() - MAGIC.len() - 29;
+    let summary_start =
+        u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().expect("8 bytes"));
+    if let Some(section) = usize::try_from(summary_start)
+        .ok()
+        .and_then(|s| bytes.get(s..footer))
+    {
+        super::lengths::check_records(section)
+            .map_err(|problem| super::malformed(path, problem))?;
     }
     match Summary::read(bytes) {
         Ok(Some(s)) => Ok(s),
@@ -141,6 +160,13 @@ fn metadata_records(path: &Path, bytes: &[u8], summary: &Summary) -> Result<Vec<
                     m.name
                 ),
             ));
+        }
+        let body = (m.offset as usize)
+            .checked_add(9)
+            .and_then(|b| bytes.get(b..(m.offset + m.length) as usize));
+        if let Some(body) = body {
+            super::lengths::check(mcap::records::op::METADATA, body)
+                .map_err(|problem| malformed(path, problem))?;
         }
         let record = mcap::read::metadata(bytes, m).map_err(|source| BagError::Mcap {
             path: path.to_path_buf(),

@@ -3,6 +3,7 @@
 //! its indexes ([`indexed`]), an unfinished one by a sequential scan ([`recover`]).
 
 mod indexed;
+mod lengths;
 mod recover;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -250,7 +251,10 @@ impl Bag {
     pub fn decode<M: RosMessage>(&self, topic: &str) -> Result<Vec<Stamped<M>>> {
         let channel = self.channel(topic).ok_or_else(|| self.no_topic(topic))?;
         self.check_channel::<M>(channel)?;
-        let mut out = Vec::with_capacity(channel.message_count.min(1 << 20) as usize);
+        // The count is the summary's: a hint only, never more than the file could hold
+        // at 16 bytes a message (a corrupted count reserved 130 MB).
+        let hint = channel.message_count.min(self.bytes.len() as u64 / 16);
+        let mut out = Vec::with_capacity(hint as usize);
         for m in self.messages(Some(&[topic]))? {
             let m = m?;
             if m.channel.type_name != M::TYPE_NAME {
@@ -423,6 +427,13 @@ fn check_header(path: &Path, bytes: &[u8]) -> Result<String> {
             found,
         });
     }
+    let after_magic = &bytes[MAGIC.len()..];
+    lengths::check_records(
+        after_magic
+            .get(..after_magic.len().min(1 << 16))
+            .unwrap_or_default(),
+    )
+    .map_err(|problem| malformed(path, problem))?;
     let mut reader = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into())
         .map_err(|source| BagError::Mcap {
             path: path.to_path_buf(),

@@ -9,7 +9,7 @@ use mcap::records::{op, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader as RecordReader, LinearReaderOptions};
 use mcap::{McapError, MAGIC};
 
-use super::{check_header, index, read_file, Bag, ChannelInfo, Source, RECORD_LIMIT};
+use super::{check_header, index, lengths, read_file, Bag, ChannelInfo, Source, RECORD_LIMIT};
 use crate::error::Result;
 
 /// How much of an unfinished bag [`Bag::recover`] read.
@@ -241,11 +241,16 @@ fn scan_records(bytes: &[u8], scan: &mut Scan) -> (Option<String>, bool) {
                         .with_record_length_limit(RECORD_LIMIT),
                 );
                 let mut chunk = Scan::default();
+                let mut bad_length = None;
                 let done = drive(&mut inner, &record, |op, data| {
+                    if let Err(problem) = lengths::check(op, data) {
+                        bad_length = Some(problem);
+                        return Ok(false);
+                    }
                     chunk.add(scan, parse_record(op, data)?)?;
                     Ok(true)
                 });
-                if let Err(e) = done {
+                if let Some(e) = done.err().map(|e| e.to_string()).or(bad_length) {
                     stopped_by = Some(format!("record {index} (a chunk): {e}"));
                     return Ok(false);
                 }
@@ -254,6 +259,10 @@ fn scan_records(bytes: &[u8], scan: &mut Scan) -> (Option<String>, bool) {
             }
             _ => {
                 let mut one = Scan::default();
+                if let Err(problem) = lengths::check(opcode, body) {
+                    stopped_by = Some(format!("record {index}: {problem}"));
+                    return Ok(false);
+                }
                 let added = parse_record(opcode, body).and_then(|r| one.add(scan, r));
                 if let Err(e) = added {
                     stopped_by = Some(format!("record {index}: {e}"));
