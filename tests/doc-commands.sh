@@ -18,10 +18,13 @@
 #   `bags/killed.mcap` standing for a killed recording (the sample bag cut short);
 # - a node binary (`target/release/<node> --ros-args …`): started for 5 s; it must still
 #   be running (waiting for the other nodes) when stopped;
+# - the fuzz command (`cargo run --release -p hcas_fuzz -- …`): its binary
+#   `target/release/hcas-fuzz` with the same arguments but `--cases 100`;
 # - `cargo bench -p P`: run with few samples (DMPC_BENCH_EPISODES=4, HCAS_BENCH_STEPS=20,
 #   HCAS_BENCH_RUNS=1); `cargo build …`: run; `cargo test -p P …`: the package must
 #   exist (tests/run-all.sh runs every test of the workspace). The documented cargo build
-#   and bench commands (and `cargo build --release -p hcas`) are built first, as written.
+#   and bench commands (and `cargo build --release -p hcas`, and `-p hcas_fuzz` when a
+#   fuzz command is shown) are built first, as written.
 #
 # Anything else fails the script: a command added to the docs is checked or refused.
 # NOT_RUN names the documents whose commands are only listed, with the reason.
@@ -50,6 +53,8 @@ DOCS = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 NODES = {"sensing_sim", "path_planner", "conflict_detector", "dmpc_controller",
          "reactive_guard", "arbiter"}
 HCAS = ROOT / "target" / "release" / "hcas"
+FUZZ = ROOT / "target" / "release" / "hcas-fuzz"
+FUZZ_BUILD = ["cargo", "build", "--release", "-p", "hcas_fuzz"]
 TIMEOUT_S = 240
 LIVE = "tests/interop/test_live_launch.py"
 
@@ -224,6 +229,14 @@ def classify(path, n, text, expected):
         if argv:
             runs.append((where, text, argv, env, expected, False))
         return
+    if tokens[:6] == ["cargo", "run", "--release", "-p", "hcas_fuzz", "--"]:
+        args = tokens[6:]
+        if "--cases" in args and args.index("--cases") + 1 < len(args):
+            args[args.index("--cases") + 1] = "100"
+        else:
+            args += ["--cases", "100"]
+        runs.append((where, text, [str(FUZZ)] + args, env, expected, False))
+        return
     if tokens and tokens[0].startswith("target/release/") and tokens[0].split("/")[-1] in NODES:
         runs.append((where, text, ["timeout", "5"] + tokens, env, 124, True))
         return
@@ -269,7 +282,9 @@ t_start = time.monotonic()
 if os.environ.get("HCAS_DOC_NO_BUILD") != "1" and not failures:
     builds = [["cargo", "build", "--release", "-p", "hcas"]]
     for _, _, argv, _, _, _ in runs:
-        if argv[:2] == ["cargo", "build"]:
+        if argv[:1] == [str(FUZZ)]:
+            builds.append(FUZZ_BUILD)
+        elif argv[:2] == ["cargo", "build"]:
             builds.append(argv)
         elif argv[:2] == ["cargo", "bench"]:
             builds.append(argv[:2] + ["--no-run"] + argv[2:])
