@@ -95,7 +95,7 @@ fn check_geometry(input: &GeometryInput) -> Result<(), String> {
     let pa: Vec<Point2<f64>> = input.a.iter().map(UavState::position).collect();
     let pb: Vec<Point2<f64>> = input.b.iter().map(UavState::position).collect();
     let (d, t) = min_distance(&pa, &pb, input.radius_m, input.period_s);
-    if realistic && !pa.is_empty() && !pb.is_empty() && !(d.is_finite() && t.is_finite()) {
+    if realistic && !pa.is_empty() && !pb.is_empty() && (!d.is_finite() || !t.is_finite()) {
         return Err(format!("closest approach ({d}, {t}) is not finite"));
     }
 
@@ -115,7 +115,8 @@ fn check_geometry(input: &GeometryInput) -> Result<(), String> {
             .points()
             .iter()
             .all(|q| q.x.is_finite() && q.y.is_finite());
-        if !finite || !(p.length_m().is_finite() && p.length_m() > 0.0) {
+        let length = p.length_m();
+        if !finite || !length.is_finite() || length <= 0.0 {
             return Err(format!(
                 "a built path is not finite (length {})",
                 p.length_m()
@@ -163,7 +164,7 @@ fn check_plos(input: &PlosInput) -> Result<(), String> {
     {
         return Err(format!("roll-out of {} states", cmd.predicted.len()));
     }
-    match cmd.controls.iter().find(|u| !(u.abs() <= max)) {
+    match cmd.controls.iter().find(|u| u.is_nan() || u.abs() > max) {
         Some(u) => Err(format!(
             "heading rate {u} (ω_max {max}) from {:?}",
             input.state

@@ -199,7 +199,10 @@ fn same<T: std::fmt::Debug>(a: &T, b: &T) -> bool {
 /// The first input beyond ±ω_max (NaN included), if any.
 fn beyond_max<'a>(controls: impl IntoIterator<Item = &'a f64>) -> Option<f64> {
     let max = paper().uav.vehicle.max_heading_rate_rad_s;
-    controls.into_iter().copied().find(|u| !(u.abs() <= max))
+    controls
+        .into_iter()
+        .copied()
+        .find(|u| u.is_nan() || u.abs() > max)
 }
 
 fn check_detector(input: &StepInput) -> Result<(), String> {
