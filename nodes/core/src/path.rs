@@ -30,6 +30,8 @@ pub enum PathError {
     NonFinite(usize),
     #[error("point {0} lies beyond {max:e} m of the origin", max = MAX_ABS_COORDINATE_M)]
     OutOfRange(usize),
+    #[error("point {0} has a coordinate of magnitude below {min:e} m other than 0", min = MIN_ABS_COORDINATE_M)]
+    Tiny(usize),
     #[error("{samples:.0} samples at a spacing of {spacing_m} m, more than {max} (a shorter path or a larger spacing)", max = MAX_SAMPLES)]
     TooManySamples { samples: f64, spacing_m: f64 },
 }
@@ -52,14 +54,24 @@ fn sample_count(samples: f64, spacing_m: f64) -> Result<usize, PathError> {
 /// geometry library's bounding volumes overflow long before `f64::MAX`).
 pub const MAX_ABS_COORDINATE_M: f64 = 1.0e7;
 
-/// The first point that is not finite, or lies beyond [`MAX_ABS_COORDINATE_M`].
+/// Smallest |x|, |y| of a path point other than 0 \[m\]: differences of smaller
+/// (near-subnormal) coordinates overflow the bounding-volume build of the geometry
+/// library, which then panics indexing its bins.
+pub const MIN_ABS_COORDINATE_M: f64 = 1.0e-290;
+
+/// The first point that is not finite, lies beyond [`MAX_ABS_COORDINATE_M`] or has a
+/// coordinate below [`MIN_ABS_COORDINATE_M`] other than 0.
 fn check_points(points: &[Point2<f64>]) -> Result<(), PathError> {
+    let tiny = |v: f64| v != 0.0 && v.abs() < MIN_ABS_COORDINATE_M;
     for (i, p) in points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite()) {
             return Err(PathError::NonFinite(i));
         }
         if p.x.abs() > MAX_ABS_COORDINATE_M || p.y.abs() > MAX_ABS_COORDINATE_M {
             return Err(PathError::OutOfRange(i));
+        }
+        if tiny(p.x) || tiny(p.y) {
+            return Err(PathError::Tiny(i));
         }
     }
     Ok(())
@@ -294,8 +306,15 @@ impl ClosedPath {
 
     /// The closest sample to `p` within `length_m` of path ahead of arc length
     /// `from_s_m`: its distance from `p` \[m\] and how far ahead it lies \[m\].
+    /// Beyond one lap the samples repeat: at most one lap is searched.
     pub fn closest_ahead(&self, from_s_m: f64, length_m: f64, p: &Point2<f64>) -> (f64, f64) {
-        let samples = (length_m / self.spacing_m).ceil() as usize;
+        let samples = (length_m / self.spacing_m).ceil();
+        let lap = self.points.len();
+        let samples = if samples > lap as f64 {
+            lap
+        } else {
+            samples as usize
+        };
         (0..=samples)
             .map(|j| {
                 let ahead = j as f64 * self.spacing_m;
@@ -455,5 +474,46 @@ mod tests {
             ClosedPath::from_polygon(&square()[..2], 1.0).unwrap_err(),
             PathError::TooFewPoints(2)
         );
+    }
+
+    #[test]
+    fn closest_ahead_searches_at_most_one_lap() {
+        let p = ClosedPath::from_polygon(&square(), 1.0).unwrap();
+        let q = Point2::new(60.0, 5.0);
+        // 1.14e44 m ahead took for ever (a sample every metre).
+        assert_eq!(
+            p.closest_ahead(0.0, 1.14e44, &q),
+            p.closest_ahead(0.0, 400.0, &q)
+        );
+        assert_eq!(
+            p.closest_ahead(0.0, f64::INFINITY, &q),
+            p.closest_ahead(0.0, 400.0, &q)
+        );
+        assert_eq!(
+            p.closest_ahead(0.0, f64::NAN, &q),
+            p.closest_ahead(0.0, 0.0, &q)
+        );
+    }
+
+    #[test]
+    fn near_subnormal_coordinates_are_an_error_not_a_panic() {
+        // The geometry library's bounding-volume build indexed bin usize::MAX.
+        let samples = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(0.0, 0.0),
+            Point2::new(2.2250738585072014e-308, 0.0),
+        ];
+        assert_eq!(
+            ClosedPath::from_uniform_samples(samples, 1.9).unwrap_err(),
+            PathError::Tiny(2)
+        );
+        let mut v = square();
+        v[1].y = -1e-300;
+        assert_eq!(
+            ClosedPath::from_polygon(&v, 1.0).unwrap_err(),
+            PathError::Tiny(1)
+        );
+        v[1].y = -1e-17;
+        assert!(ClosedPath::from_polygon(&v, 1.0).is_ok());
     }
 }
