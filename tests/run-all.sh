@@ -60,6 +60,8 @@ echo "== DDS tests (every #[ignore]d test), inside a private loopback-only netwo
 bash tests/netns.sh cargo test --workspace -- --ignored --test-threads=1
 echo "== every command of README.md and docs/ (each inside tests/netns.sh)"
 bash tests/doc-commands.sh
+echo "== property tests in release: 10^4 cases per fuzz target (cargo test ran 10^3 in debug)"
+cargo test --release -p hcas_fuzz --test properties
 echo "== ROS 2 Python stack and hcas_msgs (rosidl)"
 bash tests/interop/setup.sh
 # shellcheck disable=SC1091
