@@ -91,7 +91,6 @@ fn conflict_detector() {
 }
 
 #[test]
-#[ignore = "a case fails in debug builds; passes 10^5 cases in release"]
 fn path_planner() {
     check("path_planner");
 }

@@ -31,6 +31,7 @@
 //! Curvature `κ = (x′y″ − y′x″) / |C′|³` [1/m] is signed: positive when the curve
 //! turns left (counter-clockwise).
 
+use hcas_core::path::MAX_SAMPLES;
 use nalgebra::{DMatrix, Point2, Vector2};
 
 /// Why an interpolating spline could not be built.
@@ -199,11 +200,17 @@ impl CubicBSpline {
     }
 
     /// Parameters from the start to the end (both included), evenly spaced at most
-    /// `max_step` [m of parameter] apart (at least the two ends).
-    pub fn parameters(&self, max_step: f64) -> Vec<f64> {
+    /// `max_step` [m of parameter] apart (at least the two ends); `None` when that
+    /// takes more than [`MAX_SAMPLES`] (a spline no path message could carry, or a
+    /// non-finite domain or step).
+    pub fn parameters(&self, max_step: f64) -> Option<Vec<f64>> {
         let (u0, u1) = self.domain();
-        let count = ((u1 - u0) / max_step).ceil().max(1.0) as usize;
-        (0..=count)
+        let count = ((u1 - u0) / max_step).ceil();
+        if !(count <= MAX_SAMPLES as f64) {
+            return None;
+        }
+        let count = count.max(1.0) as usize;
+        let params = (0..=count)
             .map(|i| {
                 if i == count {
                     u1
@@ -211,7 +218,8 @@ impl CubicBSpline {
                     u0 + (u1 - u0) * i as f64 / count as f64
                 }
             })
-            .collect()
+            .collect();
+        Some(params)
     }
 }
 
@@ -370,6 +378,26 @@ mod tests {
     }
 
     #[test]
+    fn a_spline_too_finely_sampled_has_no_parameters() {
+        // Found by fuzzing: a sample step that makes the count overflow asked for
+        // usize::MAX samples ("capacity overflow" inside the planner).
+        let s = CubicBSpline::interpolate(
+            &pts(&[[0.0, 0.0], [30.0, 0.0]]),
+            Vector2::new(1.0, 0.0),
+            Vector2::new(1.0, 0.0),
+        )
+        .unwrap();
+        assert_eq!(s.parameters(1e-300), None);
+        assert_eq!(s.parameters(f64::NAN), None);
+        assert_eq!(s.parameters(0.0), None);
+        let (u0, u1) = s.domain();
+        let step = (u1 - u0) / MAX_SAMPLES as f64;
+        let n = s.parameters(step * 1.001).map(|u| u.len()).unwrap();
+        assert!(n > MAX_SAMPLES * 99 / 100 && n <= MAX_SAMPLES + 1, "{n}");
+        assert_eq!(s.parameters(step / 2.0), None);
+    }
+
+    #[test]
     fn two_points_give_the_circular_arc() {
         // A quarter circle of radius 30/√2 from (0, 0) to (30, 0), centre (15, −15).
         let s = CubicBSpline::interpolate(
@@ -381,7 +409,7 @@ mod tests {
         assert_eq!(s.control_points().len(), 4);
         let centre = Point2::new(15.0, -15.0);
         let r = 15.0 * 2f64.sqrt();
-        for u in s.parameters(0.1) {
+        for u in s.parameters(0.1).unwrap() {
             assert!(
                 ((s.point(u) - centre).norm() - r).abs() < 3e-4 * r,
                 "at {u}"
@@ -400,7 +428,7 @@ mod tests {
             Vector2::new(2.0, 2.0),
         )
         .unwrap();
-        for u in s.parameters(0.5) {
+        for u in s.parameters(0.5).unwrap() {
             let p = s.point(u);
             assert!((p.x - p.y).abs() < 1e-9 && s.curvature(u).abs() < 1e-9);
             // Chord-length parameter at unit speed: u is arc length.
@@ -438,7 +466,7 @@ mod tests {
         let s =
             CubicBSpline::interpolate(&waypoints, Vector2::new(0.0, 1.0), Vector2::new(0.0, -1.0))
                 .unwrap();
-        for u in s.parameters(0.5) {
+        for u in s.parameters(0.5).unwrap() {
             let p = s.point(u);
             assert!((p.coords.norm() - r).abs() < 0.01, "radius at {u}");
             // Counter-clockwise: positive curvature.
@@ -464,7 +492,7 @@ mod tests {
             Vector2::new(1.0, 0.5),
         )
         .unwrap();
-        let u = s.parameters(0.3);
+        let u = s.parameters(0.3).unwrap();
         let (u0, u1) = s.domain();
         assert_eq!((u[0], *u.last().unwrap()), (u0, u1));
         assert!(u

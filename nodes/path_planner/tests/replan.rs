@@ -172,7 +172,7 @@ fn check_detour(s: &Setup, original: &ClosedPath, d: &Detour, known: &[ObjectSna
             .map(|o| o.distance_from(p))
             .fold(f64::INFINITY, f64::min)
     };
-    for u in d.spline.parameters(0.05) {
+    for u in d.spline.parameters(0.05).unwrap() {
         let k = d.spline.curvature(u).abs();
         assert!(k <= kappa_max, "κ = {k} at u = {u} (limit {kappa_max})");
         let c = clearance(&d.spline.point(u));

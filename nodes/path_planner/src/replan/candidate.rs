@@ -218,7 +218,9 @@ impl PathPlanner {
     /// is more curved than ω_max / V.
     fn curvature(&self, spline: &CubicBSpline) -> Result<(Vec<f64>, f64), Rejection> {
         let kappa_max = self.vehicle.max_heading_rate_rad_s / self.vehicle.speed_m_s;
-        let params = spline.parameters(self.params.sample_step_m);
+        let params = spline
+            .parameters(self.params.sample_step_m)
+            .ok_or(Rejection::Infeasible)?;
         let mut max_curvature: f64 = 0.0;
         for &u in &params {
             let k = spline.curvature(u).abs();

@@ -284,7 +284,7 @@ mod tests {
     fn assert_admissible(planner: &PathPlanner, d: &Detour) {
         let kappa_max = planner.vehicle.max_heading_rate_rad_s / planner.vehicle.speed_m_s;
         let required = planner.radius_safe_m + planner.params.clearance_margin_m;
-        for u in d.spline.parameters(0.05) {
+        for u in d.spline.parameters(0.05).unwrap() {
             assert!(d.spline.curvature(u).abs() <= kappa_max, "κ at {u}");
             let q = d.spline.point(u);
             for o in planner.known_obstacles() {
