@@ -130,18 +130,23 @@ impl Reporter {
         status_array(&self.fqn, rejections, last_done, header)
     }
 
-    /// Publishes `rejections` (after step `last_done`) if they are due.
+    /// Publishes `rejections` (after step `last_done`) if they are due. A failed
+    /// publish is a warning on `log`: the counts are a report, never a reason to stop.
     pub async fn publish_if_due(
         &mut self,
         rejections: &Rejections,
         last_done: Option<u64>,
-    ) -> Result<(), RosError> {
+        log: &Logger,
+    ) {
         if self.schedule.due(rejections, Instant::now()) {
-            self.publisher
+            if let Err(e) = self
+                .publisher
                 .publish_async(self.array(rejections, last_done))
-                .await?;
+                .await
+            {
+                ros_warn!(log, "{TOPIC}: {e}");
+            }
         }
-        Ok(())
     }
 
     /// See [`Schedule::next_at`].

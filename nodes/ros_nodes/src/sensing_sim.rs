@@ -261,7 +261,7 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
         }
         sim.advance(&rates);
         k_done = Some(k);
-        reporter.publish_if_due(&rejections, k_done).await?;
+        reporter.publish_if_due(&rejections, k_done, &log).await;
         let f = sim.frame(&layers);
         metrics.add(&f);
         frames.push(f);

@@ -204,7 +204,7 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
                 inbox.done(k, outputs, Instant::now());
                 last_done = Some(k);
             }
-            reporter.publish_if_due(&rejections, last_done).await?;
+            reporter.publish_if_due(&rejections, last_done, &log).await;
             let timeout = inbox.timeout_at().map(tokio::time::Instant::from_std);
             let deadline = inbox.realtime_deadline_at().map(tokio::time::Instant::from_std);
             let report = reporter.next_at(&rejections).map(tokio::time::Instant::from_std);
