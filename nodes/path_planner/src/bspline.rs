@@ -206,7 +206,7 @@ impl CubicBSpline {
     pub fn parameters(&self, max_step: f64) -> Option<Vec<f64>> {
         let (u0, u1) = self.domain();
         let count = ((u1 - u0) / max_step).ceil();
-        if !(count <= MAX_SAMPLES as f64) {
+        if count.is_nan() || count > MAX_SAMPLES as f64 {
             return None;
         }
         let count = count.max(1.0) as usize;

@@ -87,7 +87,9 @@ impl ReadFailures {
     /// A read failed: the pause due, if any.
     pub fn failed(&mut self) -> Option<std::time::Duration> {
         self.0 = self.0.saturating_add(1);
-        (self.0 % Self::PAUSE_AFTER == 0).then_some(Self::PAUSE)
+        self.0
+            .is_multiple_of(Self::PAUSE_AFTER)
+            .then_some(Self::PAUSE)
     }
 }
 
