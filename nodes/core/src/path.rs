@@ -60,8 +60,9 @@ pub const MAX_ABS_COORDINATE_M: f64 = 1.0e7;
 pub const MIN_ABS_COORDINATE_M: f64 = 1.0e-290;
 
 /// The first point that is not finite, lies beyond [`MAX_ABS_COORDINATE_M`] or has a
-/// coordinate below [`MIN_ABS_COORDINATE_M`] other than 0.
-fn check_points(points: &[Point2<f64>]) -> Result<(), PathError> {
+/// coordinate below [`MIN_ABS_COORDINATE_M`] other than 0: what the geometry library
+/// cannot build a polyline of.
+pub fn check_points(points: &[Point2<f64>]) -> Result<(), PathError> {
     let tiny = |v: f64| v != 0.0 && v.abs() < MIN_ABS_COORDINATE_M;
     for (i, p) in points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite()) {

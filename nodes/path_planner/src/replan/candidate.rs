@@ -3,7 +3,7 @@
 //! placement rule and the admissibility of the [module doc](super)).
 
 use hcas_core::kinematics::UavState;
-use hcas_core::path::ClosedPath;
+use hcas_core::path::{check_points, ClosedPath, MAX_ABS_COORDINATE_M};
 use nalgebra::{Point2, Vector2};
 use parry2d_f64::query::PointQuery;
 use parry2d_f64::shape::Polyline;
@@ -256,12 +256,21 @@ impl PathPlanner {
 
     /// The smallest surface distance of the polyline through `points` from any
     /// known obstacle, or the violating obstacle (one outside `group` first).
+    /// A polyline the geometry library cannot build or query (a point not finite, far
+    /// or tiny) is infeasible; an obstacle at no finite place within
+    /// [`MAX_ABS_COORDINATE_M`] is not measured (the library would panic on it).
     fn clearance(&self, points: &[Point2<f64>], group: &[u32]) -> Result<f64, Rejection> {
         let required = self.radius_safe_m + self.params.clearance_margin_m;
+        if points.len() < 2 || check_points(points).is_err() {
+            return Err(Rejection::Infeasible);
+        }
         let polyline = Polyline::new(points.to_vec(), None);
+        let placed = |p: &Point2<f64>| {
+            p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M
+        };
         let mut min = f64::INFINITY;
         let mut violator: Option<u32> = None;
-        for o in self.known.values() {
+        for o in self.known.values().filter(|o| placed(&o.position)) {
             let d = polyline.distance_to_local_point(&o.position, true) - o.radius_m;
             min = min.min(d);
             if d < required && violator.is_none_or(|v| group.contains(&v)) {

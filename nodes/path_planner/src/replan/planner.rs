@@ -316,6 +316,30 @@ mod tests {
     }
 
     #[test]
+    fn buildings_at_no_finite_place_beside_a_blocking_one_change_nothing() {
+        // Found by fuzzing: a known obstacle at 1e300 m (or NaN) made the clearance
+        // query of every candidate panic in the geometry library.
+        let mut clean = planner();
+        let mut hostile = planner();
+        let state = UavState::new(-115.0, 0.0, 0.0);
+        let blocking = building(7, 0.0, 0.0, 15.0);
+        let up = clean.update(&state, &[blocking]);
+        let expected = (up.outcome, up.revision, up.path.points().to_vec());
+        let up = hostile.update(
+            &state,
+            &[
+                blocking,
+                building(8, 1e300, 0.0, 15.0),
+                building(9, f64::NAN, 0.0, 15.0),
+            ],
+        );
+        assert_eq!(
+            (up.outcome, up.revision, up.path.points().to_vec()),
+            expected
+        );
+    }
+
+    #[test]
     fn replans_once_then_keeps_the_detour_and_reverts_after_the_rejoin_point() {
         let mut pl = planner();
         let original: *const ClosedPath = pl.original();
