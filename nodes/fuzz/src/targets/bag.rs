@@ -1,9 +1,9 @@
 //! `bag`: the bag reader ([`Bag::open_bytes`], indexed) and recovery
 //! ([`Bag::recover_bytes`], a sequential scan), then everything `hcas report` reads
-//! (every message, the run record, [`report`]), on mutated copies of the first 3 s of
-//! `bags/paper-sample.mcap` (every topic, schema, QoS and the run record, rewritten by
-//! [`BagWriter`] in 32 KiB chunks: a case of the whole 1.7 MB bag took 20 ms, of this
-//! one under 1 ms): flipped bits, bytes and 32-bit fields set, cuts,
+//! (every message, the run record, [`report`]), on mutated copies of the first 40 ms
+//! (log time) of `bags/paper-sample.mcap` (every topic, schema, QoS and the run record,
+//! rewritten by [`BagWriter`] in 32 KiB chunks, 355 kB: a case of the whole 1.7 MB bag
+//! took 20 ms): flipped bits, bytes and 32-bit fields set, cuts,
 //! deletions, insertions and spliced ranges, placed anywhere, in the header and first
 //! records, or in the summary and footer. Half the cases then rewrite the data and
 //! summary section CRCs the mutation broke, so that the reader gets past its CRC
@@ -66,7 +66,9 @@ fn input() -> impl Strategy<Value = Input> {
 }
 
 /// How much of the sample the seed bag keeps.
-const SEED_SPAN_NS: u64 = 3_000_000_000;
+/// 40 ms of log time: the sample was recorded at about 75 steps/s, so its first
+/// three steps or so (its whole recording spans 0.69 s).
+const SEED_SPAN_NS: u64 = 40_000_000;
 
 /// The seed bag and its message count: the sample's first [`SEED_SPAN_NS`].
 fn seed() -> &'static (Vec<u8>, usize) {
@@ -215,7 +217,7 @@ mod tests {
         let sample = Bag::open_bytes("paper-sample.mcap", SAMPLE_BAG.to_vec()).unwrap();
         assert_eq!(bag.channels().len(), sample.channels().len());
         assert!(bag.run_info().unwrap().is_some() && *count > 100);
-        assert!(bytes.len() < SAMPLE_BAG.len() / 10, "{} bytes", bytes.len());
+        assert!(bytes.len() < SAMPLE_BAG.len() / 4, "{} bytes", bytes.len());
         let mut fixed = bytes.clone();
         fix_crcs(&mut fixed);
         assert!(&fixed == bytes, "fix_crcs computes other CRCs than mcap's");
