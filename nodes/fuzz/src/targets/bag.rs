@@ -146,10 +146,15 @@ fn check(input: &Input) -> Result<(), String> {
         read(&bag);
     }
     if let Ok(bag) = Bag::recover_bytes("fuzz.mcap", &bytes) {
+        // Recovery reads an unfinished file as it stands, without the data section's
+        // CRC: an edit can forge a record (a flipped opcode turns the message index
+        // after a chunk into a message), one per edit at most.
         let n = read(&bag);
-        if n > *seed_messages {
+        let bound = *seed_messages + input.mutations.len();
+        if n > bound {
             return Err(format!(
-                "recovered {n} messages, the seed has {seed_messages}"
+                "recovered {n} messages, the seed has {seed_messages} and {} edits were made",
+                input.mutations.len()
             ));
         }
     }
