@@ -6,6 +6,7 @@ use std::path::Path;
 
 use hcas_msgs::builtin_interfaces::msg::{Duration, Time};
 use hcas_msgs::cdr::{self, from_bytes, to_bytes};
+use hcas_msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use hcas_msgs::geometry_msgs::msg::{Point, Pose, Quaternion, Vector3};
 use hcas_msgs::msg::{
     Conflict, ConflictStatus, HeadingRateCommand, Intent, Obstacle, ObstacleArray, ReferencePath,
@@ -198,6 +199,18 @@ fn every_type_round_trips() {
         MeshFile => marker().mesh_file,
         Marker => marker(),
         MarkerArray => MarkerArray { markers: vec![marker(), Marker::default()] },
+        KeyValue => KeyValue { key: "/uav1/cmd: foreign writer".into(), value: "12".into() },
+        DiagnosticStatus => DiagnosticStatus {
+            level: DiagnosticStatus::WARN,
+            name: "/uav1/arbiter".into(),
+            message: "12 input messages rejected".into(),
+            hardware_id: String::new(),
+            values: vec![KeyValue { key: "step".into(), value: "41".into() }],
+        },
+        DiagnosticArray => DiagnosticArray {
+            header: header(""),
+            status: vec![DiagnosticStatus::default(); 2],
+        },
     );
 
     // Every .msg file of the crate has a type above.
