@@ -14,6 +14,7 @@ use hcas_ros::ros_debug;
 use hcas_stack::convert;
 use hcas_stack::stack::{ArbiterInputs, ArbiterStage};
 
+use crate::diagnostics::{Counters, STEPS_FELL_BACK};
 use crate::host::{
     Completion, Depth, Input, NodeSpec, Output, Outputs, Realtime, Role, StepInputs, StepNode,
 };
@@ -118,12 +119,7 @@ impl StepNode for ArbiterNode {
         Ok(out)
     }
 
-    fn finish(&self) -> Option<String> {
-        (self.fallbacks > 0).then(|| {
-            format!(
-                "{} steps fell back to a lower-priority layer",
-                self.fallbacks
-            )
-        })
+    fn counters(&self) -> Counters {
+        vec![(STEPS_FELL_BACK, self.fallbacks)]
     }
 }

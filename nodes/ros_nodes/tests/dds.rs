@@ -440,7 +440,7 @@ async fn foreign_writers_of_valid_messages_change_nothing_and_are_counted() {
     assert_same_run(&dds, &local);
     // Each owner's readers said what they dropped, and the bag holds it.
     let bag = hcas_bag::Bag::open(&bag.expect("recorded").path).unwrap();
-    let nodes = hcas_ros_nodes::diagnostics::bag_rejections(&bag)
+    let nodes = hcas_ros_nodes::diagnostics::bag_reports(&bag)
         .unwrap()
         .expect("the bag has /diagnostics");
     let count = |node: &str, topic: &str, reason: &str| {
@@ -472,6 +472,12 @@ async fn foreign_writers_of_valid_messages_change_nothing_and_are_counted() {
             "{node}: {nodes:?}"
         );
     }
+    // The arbiters' fallbacks, summed, are those of the in-process run.
+    let fell: u64 = nodes
+        .iter()
+        .map(|n| n.counter(hcas_ros_nodes::diagnostics::STEPS_FELL_BACK))
+        .sum();
+    assert_eq!(fell, local.stats.fallbacks, "{nodes:?}");
     node.shutdown().await;
 }
 

@@ -134,8 +134,12 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
     }
     if let Some(b) = &bag {
         let bag_file = hcas_bag::Bag::open(&b.path)?;
-        if let Some(nodes) = diagnostics::bag_rejections(&bag_file)? {
-            print!("\n{}", diagnostics::rejections_table(&nodes));
+        if let Some(nodes) = diagnostics::bag_reports(&bag_file)? {
+            print!(
+                "\n{}{}",
+                diagnostics::rejections_table(&nodes),
+                diagnostics::fallbacks_line(&nodes)
+            );
         }
     }
     if !summary.lost_nodes.is_empty() {

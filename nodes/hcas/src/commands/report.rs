@@ -74,9 +74,14 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
         print!("{}", invalid_summary(&r.invalid));
     }
     print!("{}", table::run_table(&r.metrics));
-    // What the nodes of a DDS run rejected at their boundary (their last `/diagnostics`).
-    match diagnostics::bag_rejections(&bag) {
-        Ok(Some(nodes)) => print!("\n{}", diagnostics::rejections_table(&nodes)),
+    // What the nodes of a DDS run rejected at their boundary and how often the arbiters
+    // fell back (their last `/diagnostics`).
+    match diagnostics::bag_reports(&bag) {
+        Ok(Some(nodes)) => print!(
+            "\n{}{}",
+            diagnostics::rejections_table(&nodes),
+            diagnostics::fallbacks_line(&nodes)
+        ),
         Ok(None) => {}
         Err(e) => println!("\n/diagnostics: not readable ({e})"),
     }

@@ -7,7 +7,7 @@ use anyhow::{anyhow, Context, Result};
 use futures::future::BoxFuture;
 use hcas_msgs::RosMessage;
 use hcas_ros::ros2_client::gid::Gid;
-use hcas_ros::{ros_info, ros_warn, Logger, Publisher, RosNode, Subscription, WriterNames};
+use hcas_ros::{ros_info, Logger, Publisher, RosNode, Subscription, WriterNames};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
@@ -202,6 +202,7 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
                     .with_context(|| format!("{fqn}: step {k}"))?;
                 publish_all(spec, &pubs, outputs.iter().cloned()).await?;
                 inbox.done(k, outputs, Instant::now());
+                reporter.set_counters(step_node.counters());
                 last_done = Some(k);
             }
             reporter.publish_if_due(&rejections, last_done, &log).await;
@@ -236,9 +237,6 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
         }
     }
     .await;
-    if let Some(w) = step_node.finish() {
-        ros_warn!(log, "{w}");
-    }
     reporter.finish(&rejections, last_done, &log).await;
     hcas_ros::logging::shutting_down();
     for f in forwarders {

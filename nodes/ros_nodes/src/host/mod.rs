@@ -36,9 +36,10 @@ pub trait StepNode: Sized + Send {
     fn new(params: &Self::Params) -> Result<Self>;
     /// Step `inputs.step()`: what to publish, in order.
     fn step(&mut self, inputs: &StepInputs<'_>) -> Result<Outputs>;
-    /// A summary to log as a warning when the node stops (`None`: nothing to say).
-    fn finish(&self) -> Option<String> {
-        None
+    /// The node's own counters, reported on `/diagnostics` after each step (see
+    /// [`crate::diagnostics`]) and logged when the node stops.
+    fn counters(&self) -> crate::diagnostics::Counters {
+        Vec::new()
     }
 }
 
