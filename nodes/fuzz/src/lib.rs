@@ -74,6 +74,44 @@ pub fn run(target: &Target, cases: u32, seed: u64, case_limit: Duration) -> Repo
     guard.finish(target, outcome)
 }
 
+/// The seed of shard `shard` of a run from `seed` split over [`run_jobs`]' threads:
+/// shard 0 has the run's seed, so one job is [`run`] itself.
+pub fn shard_seed(seed: u64, shard: usize) -> u64 {
+    seed.wrapping_add(shard as u64)
+}
+
+/// Runs `cases` cases of `target` on `jobs` threads: shard i runs its share of the
+/// cases from [`shard_seed`]`(seed, i)`, so each is reproducible alone (`--jobs 1
+/// --seed` that seed, `--cases` its share). The report adds the shards' cases and
+/// panics and keeps the slowest case, the largest peak and the first failure (named
+/// with its shard's seed); its wall time is the whole run's.
+pub fn run_jobs(
+    target: &Target,
+    cases: u32,
+    seed: u64,
+    case_limit: Duration,
+    jobs: std::num::NonZeroUsize,
+) -> Report {
+    let jobs = jobs.get().min(cases.max(1) as usize);
+    if jobs == 1 {
+        return run(target, cases, seed, case_limit);
+    }
+    let start = std::time::Instant::now();
+    let shares = measure::split(cases, jobs);
+    let reports: Vec<Report> = std::thread::scope(|scope| {
+        let handles: Vec<_> = shares
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| scope.spawn(move || run(target, n, shard_seed(seed, i), case_limit)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    Report::merged(seed, &reports, &shares, start.elapsed())
+}
+
 /// Runs `check` on `cases` inputs of `strategy` (the body of every target's `drive`).
 fn drive<S>(
     runner: &mut TestRunner,

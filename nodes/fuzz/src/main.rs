@@ -5,14 +5,17 @@
 //! time limit (the watchdog names it).
 //!
 //! ```text
-//! cargo run --release -p hcas_fuzz -- --cases 1000000 [--target NAME] [--seed N]
+//! cargo run --release -p hcas_fuzz -- --cases 1000000 [--target NAME] [--seed N] [--jobs J]
 //! ```
+//!
+//! The cases of a target are split over `--jobs` threads (default: the machine's
+//! cores), each from its own seed (see [`hcas_fuzz::run_jobs`]).
 
 use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
-use hcas_fuzz::{run, target, CountingAlloc, Report, TARGETS};
+use hcas_fuzz::{run_jobs, target, CountingAlloc, Report, TARGETS};
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
@@ -29,6 +32,11 @@ struct Args {
     /// Seed of the case generator (a failure or hang names the seed that reproduces it).
     #[arg(long)]
     seed: Option<u64>,
+    /// Threads a target's cases are split over (default: the machine's cores). Shard i
+    /// runs from seed + i, so a failure names the seed and count that reproduce it with
+    /// `--jobs 1`.
+    #[arg(long)]
+    jobs: Option<std::num::NonZeroUsize>,
     /// A case running longer than this is reported as a hang [s].
     #[arg(long, default_value_t = 60.0)]
     case_limit_s: f64,
@@ -72,15 +80,18 @@ fn main() -> ExitCode {
             .map_or(1, |d| d.as_secs())
     });
     let limit = Duration::from_secs_f64(args.case_limit_s);
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().unwrap_or(std::num::NonZeroUsize::MIN)
+    });
     println!(
-        "seed {seed}, {} cases per target, case limit {} s\n",
+        "seed {seed}, {} cases per target on {jobs} threads, case limit {} s\n",
         args.cases, args.case_limit_s
     );
     println!("| target | cases | wall (s) | panics | slowest case (ms) | peak per case (MiB) | bound (MiB) | result |");
     println!("|---|---|---|---|---|---|---|---|");
     let mut problems = Vec::new();
     for t in chosen {
-        let report = run(t, args.cases, seed, limit);
+        let report = run_jobs(t, args.cases, seed, limit, jobs);
         println!("{}", row(&report));
         problems.extend(report.problems());
     }

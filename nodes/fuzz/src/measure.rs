@@ -111,6 +111,30 @@ impl Report {
         out
     }
 
+    /// The report of a run from `seed` split into `shards` (run with `cases[i]` cases
+    /// each, from [`crate::shard_seed`]) that took `wall`. `shards` is not empty.
+    pub fn merged(seed: u64, shards: &[Report], cases: &[u32], wall: Duration) -> Report {
+        let failure = shards.iter().zip(cases).find_map(|(r, n)| {
+            r.failure.as_ref().map(|f| {
+                format!(
+                    "{f} (reproduce with --jobs 1 --seed {} --cases {n})",
+                    r.seed
+                )
+            })
+        });
+        Report {
+            target: shards[0].target,
+            seed,
+            cases: shards.iter().map(|r| r.cases).sum(),
+            wall,
+            slowest: shards.iter().map(|r| r.slowest).max().unwrap_or_default(),
+            peak_case_bytes: shards.iter().filter_map(|r| r.peak_case_bytes).max(),
+            max_case_bytes: shards[0].max_case_bytes,
+            panics: shards.iter().map(|r| r.panics).sum(),
+            failure,
+        }
+    }
+
     /// Panics with every problem of the run (for tests).
     pub fn assert_ok(&self) {
         let problems = self.problems();
@@ -121,6 +145,14 @@ impl Report {
             problems.join("\n")
         );
     }
+}
+
+/// `cases` split into `jobs` (≥ 1) shares as even as can be, the larger first.
+pub fn split(cases: u32, jobs: usize) -> Vec<u32> {
+    let jobs = jobs.max(1) as u32;
+    (0..jobs)
+        .map(|i| cases / jobs + u32::from(i < cases % jobs))
+        .collect()
 }
 
 /// The watchdog's view of the case in progress.
@@ -199,7 +231,7 @@ impl Guard {
                     let text = input.as_ref().map(|p| describe(unsafe { &*p.0 }));
                     eprintln!(
                         "hang: target {name}, case {} has run {:.1} s (limit {:.1} s); \
-                         reproduce with hcas-fuzz --target {name} --seed {seed} --cases {}\n\
+                         reproduce with hcas-fuzz --target {name} --jobs 1 --seed {seed} --cases {}\n\
                          input: {}",
                         w.case.load(Ordering::Relaxed),
                         running.as_secs_f64(),
@@ -285,5 +317,59 @@ impl Guard {
             panics: self.panics.get(),
             failure: outcome.err(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(seed: u64, cases: u64, slowest_ms: u64, peak: u64, failure: Option<&str>) -> Report {
+        Report {
+            target: "t",
+            seed,
+            cases,
+            wall: Duration::from_secs(1),
+            slowest: Duration::from_millis(slowest_ms),
+            peak_case_bytes: Some(peak),
+            max_case_bytes: 1 << 20,
+            panics: u64::from(failure.is_some()),
+            failure: failure.map(str::to_string),
+        }
+    }
+
+    #[test]
+    fn cases_are_split_evenly_the_larger_shares_first() {
+        assert_eq!(split(10, 3), vec![4, 3, 3]);
+        assert_eq!(split(9, 3), vec![3, 3, 3]);
+        assert_eq!(split(1, 2), vec![1, 0]);
+        assert_eq!(split(5, 0), vec![5], "no jobs is one job");
+        assert_eq!(
+            split(u32::MAX, 2)
+                .iter()
+                .map(|&n| u64::from(n))
+                .sum::<u64>(),
+            u64::from(u32::MAX)
+        );
+    }
+
+    #[test]
+    fn a_merged_report_adds_counts_keeps_extremes_and_names_the_failing_shard() {
+        let shards = [
+            report(7, 4, 30, 100, None),
+            report(8, 3, 50, 90, Some("panicked: boom")),
+            report(9, 3, 10, 300, None),
+        ];
+        let m = Report::merged(7, &shards, &[4, 3, 3], Duration::from_secs(2));
+        assert_eq!((m.seed, m.cases, m.panics), (7, 10, 1));
+        assert_eq!(m.slowest, Duration::from_millis(50));
+        assert_eq!(m.peak_case_bytes, Some(300));
+        assert_eq!(m.wall, Duration::from_secs(2));
+        assert_eq!(
+            m.failure.as_deref(),
+            Some("panicked: boom (reproduce with --jobs 1 --seed 8 --cases 3)")
+        );
+        let clean = Report::merged(7, &shards[..1], &[4], Duration::from_secs(1));
+        assert!(clean.problems().is_empty());
     }
 }

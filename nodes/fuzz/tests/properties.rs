@@ -7,7 +7,7 @@
 
 use std::time::Duration;
 
-use hcas_fuzz::{run, target, CountingAlloc, TARGETS};
+use hcas_fuzz::{run, run_jobs, shard_seed, target, CountingAlloc, TARGETS};
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
@@ -27,6 +27,18 @@ fn check(name: &str) {
     assert_eq!(report.cases, u64::from(CASES), "{report:?}");
     assert!(report.peak_case_bytes.is_some(), "allocation not counted");
     report.assert_ok();
+}
+
+#[test]
+fn a_run_split_over_threads_runs_every_case() {
+    let t = target("arbiter").expect("the arbiter target");
+    let jobs = std::num::NonZeroUsize::new(3).expect("3 > 0");
+    let split = run_jobs(t, 301, SEED, CASE_LIMIT, jobs);
+    split.assert_ok();
+    assert_eq!(split.cases, 301);
+    assert_eq!(shard_seed(SEED, 0), SEED, "one job is the plain run");
+    let one = run_jobs(t, 50, SEED, CASE_LIMIT, std::num::NonZeroUsize::MIN);
+    assert_eq!(one.cases, 50);
 }
 
 #[test]
