@@ -61,7 +61,7 @@ const HISTORY_DEPTH: usize = 4096;
 /// Writer GID → the fully qualified name of the node that declared it, kept up to
 /// date in the background (see the module docs).
 pub struct WriterNames {
-    names: Arc<RwLock<HashMap<Gid, String>>>,
+    names: Arc<RwLock<HashMap<Gid, Arc<str>>>>,
     changed: watch::Receiver<u64>,
     /// Owns the reader; `None` once closed.
     task: Option<JoinHandle<()>>,
@@ -91,7 +91,7 @@ impl WriterNames {
             .node_mut()
             .create_subscription::<ParticipantEntitiesInfo>(&topic, Some(qos))
             .map_err(|e| RosError::dds("subscribe to ros_discovery_info", e))?;
-        let names: Arc<RwLock<HashMap<Gid, String>>> = Arc::default();
+        let names: Arc<RwLock<HashMap<Gid, Arc<str>>>> = Arc::default();
         let (tx, changed) = watch::channel(0u64);
         let map = Arc::clone(&names);
         let task = tokio::spawn(async move {
@@ -117,8 +117,9 @@ impl WriterNames {
         })
     }
 
-    /// The node that declared writer `gid`, if an announcement has named it.
-    pub fn node_of(&self, gid: &Gid) -> Option<String> {
+    /// The node that declared writer `gid`, if an announcement has named it (shared,
+    /// not copied: a node asks for every sample it reads).
+    pub fn node_of(&self, gid: &Gid) -> Option<Arc<str>> {
         self.names.read().ok()?.get(gid).cloned()
     }
 
@@ -151,15 +152,15 @@ impl Drop for WriterNames {
 }
 
 /// Adds the writers of `info` to `map`; returns how many were new.
-fn record(map: &RwLock<HashMap<Gid, String>>, info: &ParticipantEntitiesInfo) -> usize {
+fn record(map: &RwLock<HashMap<Gid, Arc<str>>>, info: &ParticipantEntitiesInfo) -> usize {
     let Ok(mut map) = map.write() else {
         return 0;
     };
     let mut added = 0;
     for node in &info.nodes {
-        let fqn = node.fully_qualified_name();
+        let fqn: Arc<str> = node.fully_qualified_name().into();
         for w in &node.writers {
-            if map.insert(*w, fqn.clone()).as_ref() != Some(&fqn) {
+            if map.insert(*w, Arc::clone(&fqn)).as_ref() != Some(&fqn) {
                 added += 1;
             }
         }
@@ -198,9 +199,9 @@ mod tests {
         // The same announcement again adds nothing.
         assert_eq!(record(&map, &info), 0);
         let map = map.into_inner().unwrap();
-        assert_eq!(map[&gid(1)], "/uav1/dmpc_controller");
-        assert_eq!(map[&gid(2)], "/uav1/dmpc_controller");
-        assert_eq!(map[&gid(3)], "/sensing_sim");
+        assert_eq!(&*map[&gid(1)], "/uav1/dmpc_controller");
+        assert_eq!(&*map[&gid(2)], "/uav1/dmpc_controller");
+        assert_eq!(&*map[&gid(3)], "/sensing_sim");
         assert_eq!(map.get(&gid(4)), None);
     }
 

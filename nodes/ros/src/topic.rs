@@ -116,7 +116,34 @@ pub struct Subscription<M: RosMessage> {
     inner: ros2_client::Subscription<M>,
     topic: String,
     qos: QosProfile,
+    failures: ReadFailures,
     _context: Context,
+}
+
+/// Failed reads of a subscription in a row, and when to pause (see
+/// [`Subscription::recv_with_info`]).
+#[derive(Debug, Default)]
+struct ReadFailures(std::sync::atomic::AtomicU32);
+
+impl ReadFailures {
+    /// Failures in a row before a pause.
+    const PAUSE_AFTER: u32 = 1000;
+    /// The pause.
+    const PAUSE: std::time::Duration = std::time::Duration::from_millis(10);
+
+    /// A read succeeded.
+    fn succeeded(&self) {
+        self.0.store(0, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// A read failed: the pause due, if any.
+    fn failed(&self) -> Option<std::time::Duration> {
+        let n = self
+            .0
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            .wrapping_add(1);
+        n.is_multiple_of(Self::PAUSE_AFTER).then_some(Self::PAUSE)
+    }
 }
 
 impl<M: RosMessage> Subscription<M> {
@@ -130,6 +157,7 @@ impl<M: RosMessage> Subscription<M> {
             inner,
             topic,
             qos,
+            failures: ReadFailures::default(),
             _context: context,
         }
     }
@@ -156,11 +184,25 @@ impl<M: RosMessage> Subscription<M> {
 
     /// Waits for the next message and its DDS metadata (source timestamp, writer
     /// GID, sequence number).
+    ///
+    /// A sample that does not decode is an error and is consumed, so a flood of them
+    /// is read at full speed (a pause at each would let them push the legitimate
+    /// samples out of the reader's keep-last cache); only after 1000 failures in a
+    /// row, a reader that may not be moving, does it pause 10 ms before returning the
+    /// error, so a loop over it cannot spin.
     pub async fn recv_with_info(&self) -> Result<(M, MessageInfo), RosError> {
-        self.inner
-            .async_take()
-            .await
-            .map_err(|e| self.read_error(e))
+        match self.inner.async_take().await {
+            Ok(m) => {
+                self.failures.succeeded();
+                Ok(m)
+            }
+            Err(e) => {
+                if let Some(pause) = self.failures.failed() {
+                    tokio::time::sleep(pause).await;
+                }
+                Err(self.read_error(e))
+            }
+        }
     }
 
     /// The next message if one is waiting, without blocking.
@@ -187,5 +229,24 @@ impl<M: RosMessage> Subscription<M> {
     /// The ros2-client subscription, for what this wrapper does not offer.
     pub fn inner(&self) -> &ros2_client::Subscription<M> {
         &self.inner
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_long_run_of_failed_reads_pauses() {
+        let f = ReadFailures::default();
+        for _ in 1..ReadFailures::PAUSE_AFTER {
+            assert_eq!(f.failed(), None);
+        }
+        assert_eq!(f.failed(), Some(ReadFailures::PAUSE));
+        assert_eq!(f.failed(), None);
+        f.succeeded();
+        for _ in 1..ReadFailures::PAUSE_AFTER {
+            assert_eq!(f.failed(), None);
+        }
     }
 }

@@ -3,9 +3,10 @@
 //! ([`Rejections`]). Shared by the node host and the simulator.
 
 use std::collections::{BTreeMap, VecDeque};
+use std::sync::Arc;
 
 use hcas_ros::ros2_client::gid::Gid;
-use hcas_ros::{ros_warn, Logger, WriterNames};
+use hcas_ros::{ros_info, ros_warn, Logger, WriterNames};
 
 use crate::writers::{Verdict, Writers};
 
@@ -65,34 +66,6 @@ impl Rejections {
     }
 }
 
-/// Consecutive failed reads of a subscription, and when to pause: a sample that does not
-/// decode is consumed by the reader, so a flood of them is read at full speed (pausing
-/// at each let them push the legitimate samples out of the reader's keep-last cache);
-/// only a reader failing [`ReadFailures::PAUSE_AFTER`] times in a row, which may not be
-/// moving, pauses (10 ms) so that it cannot spin.
-#[derive(Debug, Default)]
-pub struct ReadFailures(u32);
-
-impl ReadFailures {
-    /// Failures in a row before a pause.
-    pub const PAUSE_AFTER: u32 = 1000;
-    /// The pause.
-    pub const PAUSE: std::time::Duration = std::time::Duration::from_millis(10);
-
-    /// A read succeeded.
-    pub fn succeeded(&mut self) {
-        self.0 = 0;
-    }
-
-    /// A read failed: the pause due, if any.
-    pub fn failed(&mut self) -> Option<std::time::Duration> {
-        self.0 = self.0.saturating_add(1);
-        self.0
-            .is_multiple_of(Self::PAUSE_AFTER)
-            .then_some(Self::PAUSE)
-    }
-}
-
 /// Samples from writers the graph has not named yet, kept until it does: at most this
 /// many (the oldest dropped past it, as `unidentified writer`).
 pub const MAX_HELD: usize = 1024;
@@ -116,20 +89,44 @@ pub enum Admit<T> {
     Held,
 }
 
+impl<T> Admit<T> {
+    /// The sample to use, if any: an adopted owner is logged on `log`, a foreign
+    /// writer's sample counted in `rejections` as [`FOREIGN_WRITER`] of `topic`, a held
+    /// one waits (`None`).
+    pub fn into_sample(self, topic: &str, rejections: &mut Rejections, log: &Logger) -> Option<T> {
+        match self {
+            Admit::Pass(m) => Some(m),
+            Admit::Adopted(m, writer) => {
+                ros_info!(
+                    log,
+                    "{topic}: no node of the fleet publishes it; {writer}, its first publisher, owns it"
+                );
+                Some(m)
+            }
+            Admit::Foreign { writer, owner } => {
+                let detail = format!("published by {writer}, not by its owner {owner}");
+                rejections.reject(log, topic, FOREIGN_WRITER, &detail);
+                None
+            }
+            Admit::Held => None,
+        }
+    }
+}
+
 /// Which node declared a writer (the graph's answer, [`WriterNames`]).
 pub trait WriterLookup {
-    fn node_of(&self, writer: &Gid) -> Option<String>;
+    fn node_of(&self, writer: &Gid) -> Option<Arc<str>>;
 }
 
 impl WriterLookup for WriterNames {
-    fn node_of(&self, writer: &Gid) -> Option<String> {
+    fn node_of(&self, writer: &Gid) -> Option<Arc<str>> {
         WriterNames::node_of(self, writer)
     }
 }
 
 impl WriterLookup for std::collections::HashMap<Gid, String> {
-    fn node_of(&self, writer: &Gid) -> Option<String> {
-        self.get(writer).cloned()
+    fn node_of(&self, writer: &Gid) -> Option<Arc<str>> {
+        self.get(writer).map(|n| Arc::from(n.as_str()))
     }
 }
 
@@ -257,20 +254,6 @@ mod tests {
     fn gate() -> Gate<&'static str> {
         let inputs = ["/uav1/cmd/dmpc".to_string(), "/fleet/intent".to_string()];
         Gate::new(Writers::new(&inputs, &[1, 2], &[]).unwrap())
-    }
-
-    #[test]
-    fn only_a_long_run_of_failed_reads_pauses() {
-        let mut f = ReadFailures::default();
-        for _ in 1..ReadFailures::PAUSE_AFTER {
-            assert_eq!(f.failed(), None);
-        }
-        assert_eq!(f.failed(), Some(ReadFailures::PAUSE));
-        assert_eq!(f.failed(), None);
-        f.succeeded();
-        for _ in 1..ReadFailures::PAUSE_AFTER {
-            assert_eq!(f.failed(), None);
-        }
     }
 
     #[test]

@@ -277,11 +277,9 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
         let sub = Arc::clone(self);
         tokio::spawn(async move {
             let mut unreadable = 0u64;
-            let mut failures = crate::boundary::ReadFailures::default();
             loop {
                 match sub.recv_with_info().await {
                     Ok((m, info)) => {
-                        failures.succeeded();
                         let now = wall_ns();
                         let log_ns = info
                             .received_timestamp()
@@ -322,9 +320,6 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
                         unreadable = unreadable.saturating_add(1);
                         if crate::boundary::warning_due(unreadable) {
                             tracing::warn!("recorder: {e} ({unreadable} unreadable so far)");
-                        }
-                        if let Some(p) = failures.failed() {
-                            tokio::time::sleep(p).await;
                         }
                     }
                 }

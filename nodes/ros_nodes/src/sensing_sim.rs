@@ -37,7 +37,7 @@ use hcas_stack::sim::SimStage;
 use hcas_stack::{convert, validate};
 use tokio::time::Instant as TokioInstant;
 
-use crate::boundary::{Admit, Gate, Rejections, FOREIGN_WRITER, UNIDENTIFIED_WRITER};
+use crate::boundary::{Admit, Gate, Rejections, UNIDENTIFIED_WRITER};
 use crate::diagnostics::Reporter;
 use crate::host::{Depth, Output, OutputSpec};
 use crate::messages::time_ns;
@@ -408,13 +408,8 @@ fn take_cmd(
     log: &hcas_ros::Logger,
 ) {
     let topic = u.cmd.topic();
-    let m = match admit {
-        Admit::Pass(m) | Admit::Adopted(m, _) => m,
-        Admit::Foreign { writer, owner } => {
-            let detail = format!("published by {writer}, not by its owner {owner}");
-            return rejections.reject(log, topic, FOREIGN_WRITER, &detail);
-        }
-        Admit::Held => return,
+    let Some(m) = admit.into_sample(topic, rejections, log) else {
+        return;
     };
     if let Err(e) = validate::command(&m) {
         rejections.reject(log, topic, "invalid field", &e.to_string());

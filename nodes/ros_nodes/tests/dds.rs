@@ -675,6 +675,26 @@ async fn realtime_respawn_restarts_a_dead_node_and_it_rejoins() {
     let dmpc_out = watcher
         .subscription::<HeadingRateCommand>("/uav1/cmd/dmpc", 50)
         .unwrap();
+    let diagnostics = watcher
+        .subscription::<hcas_msgs::diagnostic_msgs::msg::DiagnosticArray>(
+            hcas_ros_nodes::diagnostics::TOPIC,
+            1000,
+        )
+        .unwrap();
+    // Every status the nodes publish, until told to stop.
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let statuses = tokio::spawn(async move {
+        let mut arrays = Vec::new();
+        tokio::pin!(stopped);
+        loop {
+            tokio::select! {
+                _ = &mut stopped => break,
+                a = diagnostics.recv() => arrays.push(a.unwrap()),
+            }
+        }
+        drop(diagnostics);
+        arrays
+    });
     let l = launch::start(&cfg).unwrap();
     let pid = l
         .nodes
@@ -721,6 +741,20 @@ async fn realtime_respawn_restarts_a_dead_node_and_it_rejoins() {
     assert!(
         after_kill.iter().filter(|&&k| k > back + 10).count() > 50,
         "DMPC answers after the respawn at step {back}: {after_kill:?}"
+    );
+    // The arbiter counted the steps it decided without the DMPC it selected (killed
+    // at step 50, while the pair's conflict is the DMPC's).
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    stop.send(()).unwrap();
+    let arrays = statuses.await.unwrap();
+    let reports = hcas_ros_nodes::diagnostics::node_reports(&arrays);
+    let arbiter = reports
+        .iter()
+        .find(|r| r.node == "/uav1/arbiter")
+        .unwrap_or_else(|| panic!("no final status of /uav1/arbiter: {reports:?}"));
+    assert!(
+        arbiter.counter(hcas_ros_nodes::diagnostics::STEPS_FELL_BACK) > 0,
+        "{arbiter:?}"
     );
     drop(dmpc_out);
     watcher.shutdown().await;

@@ -7,12 +7,12 @@ use anyhow::{anyhow, Context, Result};
 use futures::future::BoxFuture;
 use hcas_msgs::RosMessage;
 use hcas_ros::ros2_client::gid::Gid;
-use hcas_ros::{ros_info, Logger, Publisher, RosNode, Subscription, WriterNames};
+use hcas_ros::{Logger, Publisher, RosNode, Subscription, WriterNames};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 use super::{stepping, Inbox, Offer, StepNode, UavNodeParams};
-use crate::boundary::{Admit, Gate, ReadFailures, Rejections, FOREIGN_WRITER, UNIDENTIFIED_WRITER};
+use crate::boundary::{Admit, Gate, Rejections, UNIDENTIFIED_WRITER};
 use crate::diagnostics::Reporter;
 use crate::messages::{with_type, Message, Stamped, TypeVisitor};
 use crate::writers::Writers;
@@ -39,21 +39,13 @@ impl<M: RosMessage + Stamped> Forward for Subscription<M> {
     ) -> JoinHandle<()> {
         let sub = Arc::new(*self);
         tokio::spawn(async move {
-            let mut failures = ReadFailures::default();
             loop {
                 let arrival = match sub.recv_with_info().await {
-                    Ok((m, info)) => {
-                        failures.succeeded();
-                        Ok((Arc::new(m) as Message, info.publisher_gid()))
-                    }
+                    Ok((m, info)) => Ok((Arc::new(m) as Message, info.publisher_gid())),
                     Err(e) => Err(e.to_string()),
                 };
-                let pause = arrival.is_err().then(|| failures.failed()).flatten();
                 if tx.send((index, arrival)).is_err() {
                     return;
-                }
-                if let Some(p) = pause {
-                    tokio::time::sleep(p).await;
                 }
             }
         })
@@ -260,22 +252,8 @@ async fn take(
     i: usize,
     admit: Admit<Message>,
 ) -> Result<()> {
-    let m = match admit {
-        Admit::Pass(m) => m,
-        Admit::Adopted(m, writer) => {
-            ros_info!(
-                log,
-                "{}: no node of the fleet publishes it; {writer}, its first publisher, owns it",
-                inbox.name(i)
-            );
-            m
-        }
-        Admit::Foreign { writer, owner } => {
-            let detail = format!("published by {writer}, not by its owner {owner}");
-            rejections.reject(log, inbox.name(i), FOREIGN_WRITER, &detail);
-            return Ok(());
-        }
-        Admit::Held => return Ok(()),
+    let Some(m) = admit.into_sample(inbox.name(i), rejections, log) else {
+        return Ok(());
     };
     match inbox.offer(i, m, Instant::now()) {
         Offer::Resend(step) => publish_all(spec, pubs, inbox.resend(step)).await?,
