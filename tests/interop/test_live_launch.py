@@ -293,6 +293,16 @@ def test_rclpy_graph_and_parameter_client_see_every_node(tmp_path):
             lambda: want <= set(ros.node.get_node_names_and_namespaces()), 90, "all 26 nodes in rclpy's graph"
         )
         problems = []
+        # /clock has one type on the graph (`ros2 topic echo` and `hz` refuse a topic of two): the
+        # nodes' readers of it (their own and ros2-client's) and the simulator's writer.
+        ros.spin_until(
+            lambda: ros.node.count_subscribers("/clock") >= 2 * len(want) - 1 and ros.node.count_publishers("/clock"),
+            60,
+            "every node's /clock readers",
+        )
+        clock_types = dict(ros.node.get_topic_names_and_types()).get("/clock")
+        if clock_types != ["rosgraph_msgs/msg/Clock"]:
+            problems.append(f"/clock has the types {clock_types}")
         for name, ns in sorted(want):
             pubs = dict(ros.node.get_publisher_names_and_types_by_node(name, ns))
             subs = dict(ros.node.get_subscriber_names_and_types_by_node(name, ns))

@@ -3,13 +3,12 @@
 //! # The clock convention
 //! - `sensing_sim` publishes `/clock` ([`ClockPublisher`]); every node declares
 //!   `use_sim_time = true` and follows it.
-//! - ros2-client's own Spinner reads `/clock` typed `builtin_interfaces/msg/Time`.
-//!   RustDDS ignores type names, so that still works between ros2-client peers, but
-//!   Fast DDS and Cyclone DDS match on the type name, so a ROS 2 `/clock` publisher
-//!   (`ros2 bag play --clock`, Gazebo, an rclpy sim) would never drive it. Each node
-//!   therefore subscribes to `/clock` itself, typed `rosgraph_msgs/msg/Clock`, and keeps
-//!   its own [`SimClock`]: that is the node's time. `Node::time_now()` of ros2-client
-//!   is not used.
+//! - Each node subscribes to `/clock` itself, typed `rosgraph_msgs/msg/Clock`, and
+//!   keeps its own [`SimClock`]: that is the node's time. `Node::time_now()` of
+//!   ros2-client is not used. ros2-client's own Spinner also reads `/clock`; upstream
+//!   types that reader `builtin_interfaces/msg/Time`, which put two types on the
+//!   graph's `/clock` (`ros2 topic echo /clock` refuses such a topic); the vendored copy
+//!   types it `rosgraph_msgs/msg/Clock` (vendor/README.md), so the graph shows one type.
 //! - Until the first `/clock` message the sim clock is unset ([`SimClock::now`] is
 //!   `None`); ROS reads that as time 0.
 //! - The clock follows what it receives, also backwards (a bag replay that loops).

@@ -95,12 +95,6 @@ where
 }
 
 /// Drops the ERRORs RustDDS logs although nothing is wrong:
-/// - every hcas participant announces `rt/clock` with two types,
-///   `builtin_interfaces/msg/Time` (ros2-client's Spinner reader, which cannot be
-///   turned off) and `rosgraph_msgs/msg/Clock` (the node's own reader and
-///   `sensing_sim`'s writer, see [`crate::clock`]), and RustDDS's discovery reports
-///   that as an inconsistent topic. RustDDS matches readers and writers by topic
-///   name alone, so it is harmless; any other inconsistent topic is still reported;
 /// - `leave_multicast_group: … No such device` when a participant closes on a
 ///   loopback without multicast: the group was never joined;
 /// - `Participant was updated, but DB does not have it. Strange.`: RustDDS's event
@@ -146,17 +140,13 @@ fn is_shutdown_noise(message: &str) -> bool {
 
 /// Whether `message` is one of the harmless RustDDS errors [`KnownNoise`] drops.
 fn is_known_noise(message: &str) -> bool {
-    let clock_types = message.starts_with("Inconsistent topic update")
-        && message.contains("\"builtin_interfaces::msg::dds_::Time_\"")
-        && message.contains("\"rosgraph_msgs::msg::dds_::Clock_\"")
-        && message.matches("::msg::dds_::").count() == 2;
     // ENODEV: leaving a multicast group that was never joined (loopback without
     // multicast), when the participant closes.
     let leave_unjoined =
         message.starts_with("leave_multicast_group:") && message.contains("code: 19,");
     // The update of a peer that has left since (see `KnownNoise`).
     let departed = message == "Participant was updated, but DB does not have it. Strange.";
-    clock_types || leave_unjoined || departed
+    leave_unjoined || departed
 }
 
 struct MessageText(String);
@@ -344,10 +334,6 @@ mod tests {
             "{f}"
         );
         assert!(default_filter(LogLevel::Error).contains("ros2_client=error"));
-        assert!(is_known_noise(
-            "Inconsistent topic update from GUID {0112 EntityId::PARTICIPANT}: type was: \
-             \"builtin_interfaces::msg::dds_::Time_\" new type: \"rosgraph_msgs::msg::dds_::Clock_\""
-        ));
         assert!(!is_known_noise(
             "Inconsistent topic update from GUID {0112 EntityId::PARTICIPANT}: type was: \
              \"hcas_msgs::msg::dds_::UavState_\" new type: \"rosgraph_msgs::msg::dds_::Clock_\""
