@@ -29,7 +29,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from support import ROOT, differences, plain
+from support import ROOT, differences, plain, rust_binary
 
 FOXGLOVE = Path(__file__).parent / "foxglove"
 
@@ -230,3 +230,47 @@ def test_sample_bag_decodes_fully_and_both_readers_agree():
             assert s["speed"] > 0
     truth_steps = sorted({m["step"] for _, m in via_mcap["/world/truth"]})
     assert truth_steps == list(range(steps + 1))
+
+
+def test_a_killed_recording_recovered_by_hcas_reads_in_mcap_and_rosbags(tmp_path):
+    """`hcas bag recover` of the sample bag cut at 60 %: a finished bag (summary,
+    statistics, chunk indexes) that mcap and rosbags read whole, holding exactly the
+    sample's messages of the complete chunks (same topics, times and bytes)."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+    data = SAMPLE.read_bytes()
+    cut = tmp_path / "killed.mcap"
+    cut.write_bytes(data[: len(data) * 6 // 10])
+    fixed = tmp_path / "fixed.mcap"
+    result = subprocess.run(
+        [str(rust_binary("hcas")), "bag", "recover", str(cut), "-o", str(fixed)],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+
+    with open(SAMPLE, "rb") as f:
+        original = {(c.topic, m.log_time): m.data for _, c, m in make_reader(f).iter_messages()}
+    with open(fixed, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert summary is not None and summary.chunk_indexes, "a finished, indexed bag"
+        got = {}
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            got[(channel.topic, message.log_time)] = message.data
+        assert summary.statistics.message_count == len(got)
+        schemas = [(s.data.decode(), s.name) for s in summary.schemas.values()]
+    assert 0 < len(got) < len(original)
+    assert all(original.get(k) == v for k, v in got.items()), "the sample's own messages"
+
+    typestore = get_typestore(Stores.EMPTY)
+    types = {}
+    for text, name in schemas:
+        types.update(get_types_from_msg(text, name))
+    typestore.register(types)
+    with AnyReader([fixed], default_typestore=typestore) as reader:
+        count = 0
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    assert count == len(got)

@@ -58,6 +58,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod info;
 pub mod qos;
 mod read;
 mod report;
@@ -66,6 +67,7 @@ mod types;
 mod write;
 
 pub use error::{BagError, Result};
+pub use info::{write_copy, BagInfo, TopicInfo};
 pub use qos::QosDescription;
 pub use read::{Bag, BagMessage, ChannelInfo, Messages, Recovery, Stamped};
 pub use report::{

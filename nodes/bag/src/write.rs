@@ -172,6 +172,22 @@ impl BagWriter {
         Self::from_file(path, file, options)
     }
 
+    /// Creates the bag at `path`, which must not exist (an existing file is an error,
+    /// never overwritten).
+    pub fn create_new(path: impl AsRef<Path>, options: BagOptions) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+            .map_err(|source| BagError::Io {
+                path: path.clone(),
+                action: "create the bag file (it must not exist)",
+                source,
+            })?;
+        Self::from_file(path, file, options)
+    }
+
     /// Creates `<dir>/<scenario>-<seed>-<UTC now>.mcap` ([`bag_file_name`]), creating
     /// `dir` if needed. An existing file is never overwritten: a `-2`, `-3`... suffix is
     /// added before `.mcap` instead.
@@ -260,6 +276,22 @@ impl BagWriter {
         definition: &str,
         qos: &QosDescription,
     ) -> Result<ChannelId> {
+        let metadata = BTreeMap::from([(
+            QOS_METADATA_KEY.to_string(),
+            QosDescription::to_yaml_list(std::slice::from_ref(qos)),
+        )]);
+        self.add_channel_with_metadata(topic, type_name, definition, &metadata)
+    }
+
+    /// [`BagWriter::add_channel`] with the channel's metadata given whole (a copy of
+    /// another bag's channel keeps its `offered_qos_profiles` as they were).
+    pub fn add_channel_with_metadata(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        definition: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<ChannelId> {
         if let Some(t) = self.topics.get(topic) {
             if t.type_name == type_name {
                 return Ok(t.id);
@@ -294,14 +326,10 @@ impl BagWriter {
                 id
             }
         };
-        let metadata = BTreeMap::from([(
-            QOS_METADATA_KEY.to_string(),
-            QosDescription::to_yaml_list(std::slice::from_ref(qos)),
-        )]);
         let path = self.path.clone();
         let id = self
             .writer()?
-            .add_channel(schema_id, topic, MESSAGE_ENCODING, &metadata)
+            .add_channel(schema_id, topic, MESSAGE_ENCODING, metadata)
             .map_err(|e| mcap_error(&path, format!("write the channel of {topic}"), e))?;
         let id = ChannelId(id);
         self.topics.insert(

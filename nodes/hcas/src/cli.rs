@@ -47,6 +47,9 @@ pub enum Command {
     /// `--node`, feed one node's recorded inputs into its layer and report every step
     /// where its outputs differ from the recorded ones (exit code 1 if any do).
     Replay(ReplayArgs),
+    /// Bag tools with ros2 bag's and the mcap CLI's verbs: `info`, `recover`.
+    #[command(subcommand)]
+    Bag(BagCommand),
     /// Run seeded tests (seed, seed+1, …) in parallel and print a table shaped like
     /// the paper's Tables 3 and 4.
     Experiment(ExperimentArgs),
@@ -188,6 +191,29 @@ pub struct ReportArgs {
     /// Read an unfinished bag (a recording that was killed): every complete chunk.
     #[arg(long)]
     pub recover: bool,
+}
+
+#[derive(Subcommand)]
+pub enum BagCommand {
+    /// Print what `ros2 bag info` prints: size, duration, start and end, message count
+    /// per topic with its type, compression. `--recover` reads an unfinished bag.
+    Info {
+        /// The bag.
+        bag: PathBuf,
+        /// Read an unfinished bag (a recording that was killed): every complete chunk.
+        #[arg(long)]
+        recover: bool,
+    },
+    /// Write a finished, indexed MCAP from an unfinished one (a recording that was
+    /// killed), as `mcap recover` does: every message of its complete chunks, with
+    /// summary, indexes and statistics. Also rewrites a finished bag.
+    Recover {
+        /// The bag to read.
+        bag: PathBuf,
+        /// The bag to write (must not exist) [default: `<bag>.recovered.mcap` beside it].
+        #[arg(short, long, value_name = "OUT.mcap")]
+        output: Option<PathBuf>,
+    },
 }
 
 #[derive(Args)]

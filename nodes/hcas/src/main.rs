@@ -35,6 +35,7 @@ fn main() -> Result<ExitCode> {
         Command::Launch(a) => commands::launch::launch(a)?,
         Command::Simulate(a) => commands::simulate::simulate(a)?,
         Command::Report(a) => commands::report::report_cmd(a)?,
+        Command::Bag(c) => commands::bag::bag(c)?,
         Command::Replay(a) => return commands::replay::replay(a),
         Command::Experiment(a) => commands::experiment::experiment(a)?,
         Command::Compare(a) => commands::compare::compare(a)?,

@@ -251,3 +251,98 @@ fn bad_bags_are_clear_errors_naming_the_file() {
     // Missing file.
     check(&dir.join("missing.mcap"), "", &[]);
 }
+
+/// The `Count:` of `topic` in `hcas bag info`'s output.
+fn info_count(info: &str, topic: &str) -> Option<u64> {
+    let line = info
+        .lines()
+        .find(|l| l.contains(&format!("Topic: {topic} |")))?;
+    line.split("Count: ")
+        .nth(1)?
+        .split(' ')
+        .next()?
+        .parse()
+        .ok()
+}
+
+#[test]
+fn bag_info_counts_every_step_and_recover_writes_a_finished_bag_of_the_complete_chunks() {
+    let dir = tmp("recover");
+    let steps = 30;
+    let (_, bag) = simulate(&dir, HEAD_ON, steps);
+    let o = hcas(&["bag", "info", bag.to_str().unwrap()]);
+    let (info, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    // A simulate bag: one state, command... per UAV and one /clock per frame k = 0..=steps.
+    let frames = steps + 1;
+    for topic in ["/clock", "/uav1/state", "/uav2/state"] {
+        let n = info_count(&info, topic).unwrap_or_else(|| panic!("{topic} in {info}"));
+        assert!(n == frames || n == steps, "{topic}: {n} messages\n{info}");
+    }
+    let total: u64 = info
+        .lines()
+        .filter_map(|l| l.split("Count: ").nth(1))
+        .map(|c| c.split(' ').next().unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert!(
+        info.contains(&format!("Messages:          {total}\n")),
+        "{info}"
+    );
+    assert!(info.contains("Compression:       zstd ("), "{info}");
+
+    // Cut two thirds of the way: `info` needs --recover, `recover` writes a finished bag.
+    let bytes = std::fs::read(&bag).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let o = hcas(&["bag", "info", cut.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert!(
+        !o.status.success() && err.contains("hcas bag recover"),
+        "{err}"
+    );
+    let o = hcas(&["bag", "info", "--recover", cut.to_str().unwrap()]);
+    let (cut_info, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(cut_info.contains("Recovered:         "), "{cut_info}");
+    let o = hcas(&["bag", "recover", cut.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let fixed = dir.join("cut.recovered.mcap");
+    assert!(out.contains(&fixed.display().to_string()), "{out}");
+    let reopened = hcas_bag::Bag::open(&fixed).expect("a finished, indexed bag");
+    let recovered = hcas_bag::Bag::recover(&cut).unwrap();
+    let count = |b: &hcas_bag::Bag| b.messages(None).unwrap().count();
+    assert_eq!(count(&reopened), count(&recovered));
+    assert!(count(&reopened) > 0 && count(&reopened) < total as usize);
+    assert_eq!(reopened.run_info().unwrap(), recovered.run_info().unwrap());
+    for (a, b) in reopened
+        .messages(None)
+        .unwrap()
+        .zip(recovered.messages(None).unwrap())
+    {
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert_eq!(
+            (&a.channel.topic, a.log_time_ns, a.publish_time_ns, &a.data),
+            (&b.channel.topic, b.log_time_ns, b.publish_time_ns, &b.data)
+        );
+    }
+    // The copy reports the steps it holds as the recovered original does.
+    let report = |b: &Path| {
+        let o = hcas(&["report", "--recover", b.to_str().unwrap()]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{err}");
+        out[out.find("| Metric").expect("a metrics table")..].to_string()
+    };
+    assert_eq!(report(&fixed), report(&cut));
+    // Never over an existing file or the input.
+    let o = hcas(&["bag", "recover", cut.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).1.contains("must not exist"));
+    let o = hcas(&[
+        "bag",
+        "recover",
+        cut.to_str().unwrap(),
+        "-o",
+        cut.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && text(&o).1.contains("overwrite the bag"));
+}

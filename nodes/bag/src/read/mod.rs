@@ -177,6 +177,27 @@ impl Bag {
         self.recovery.as_ref()
     }
 
+    /// The bag file's size (bytes).
+    pub fn size_bytes(&self) -> u64 {
+        self.bytes.len() as u64
+    }
+
+    /// The chunks' compression (`zstd`, `lz4`, `""` for none) and how many chunks use
+    /// each, from the chunk indexes; `None` for a bag read by a sequential scan (a
+    /// recovered bag), which has no index to say it.
+    pub fn chunk_compression(&self) -> Option<BTreeMap<String, usize>> {
+        match &self.source {
+            Source::Indexed(summary) => {
+                let mut out = BTreeMap::new();
+                for c in &summary.chunk_indexes {
+                    *out.entry(c.compression.clone()).or_default() += 1;
+                }
+                Some(out)
+            }
+            Source::Scanned(_) => None,
+        }
+    }
+
     /// Every channel, sorted by topic.
     pub fn channels(&self) -> &[ChannelInfo] {
         &self.channels

@@ -1,5 +1,6 @@
 //! One module per `hcas` subcommand.
 
+pub mod bag;
 pub mod compare;
 pub mod experiment;
 pub mod launch;

@@ -28,7 +28,8 @@ pub fn open_bag(path: &Path, recover: bool) -> Result<Bag> {
         let hint = if recover {
             ""
         } else {
-            "\n(a recording that was killed has no summary: `hcas report --recover` reads its complete chunks)"
+            "\n(a recording that was killed has no summary: `--recover` reads its complete chunks, \
+             `hcas bag recover` writes a finished copy of them)"
         };
         anyhow!("{e}{hint}")
     })
