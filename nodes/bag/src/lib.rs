@@ -76,6 +76,6 @@ pub use report::{
 pub use run_info::{RunInfo, RUN_METADATA};
 pub use types::{known_type, KnownType, KNOWN_TYPES};
 pub use write::{
-    bag_file_name, utc_stamp, BagOptions, BagSummary, BagWriter, ChannelId, LIBRARY,
+    bag_file_name, utc_stamp, BagOptions, BagSummary, BagWriter, ChannelId, StoragePreset, LIBRARY,
     MESSAGE_ENCODING, PROFILE, SCHEMA_ENCODING,
 };

@@ -45,15 +45,63 @@ pub struct BagOptions {
     pub max_unflushed: Duration,
     /// Compress chunks with zstd (true) or store them uncompressed.
     pub zstd: bool,
+    /// The zstd level, 1 (fastest) to 22 (smallest); 0 is zstd's default (3).
+    pub zstd_level: u32,
+}
+
+/// rosbag2's MCAP storage presets (`ros2 bag record --storage-preset-profile`), as far
+/// as they concern compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StoragePreset {
+    /// Uncompressed chunks (the fastest to write).
+    None,
+    /// zstd at its fastest level (1).
+    ZstdFast,
+    /// zstd at a small-output level (19): several times slower to write.
+    ZstdSmall,
+}
+
+impl StoragePreset {
+    /// The preset's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            StoragePreset::None => "none",
+            StoragePreset::ZstdFast => "zstd_fast",
+            StoragePreset::ZstdSmall => "zstd_small",
+        }
+    }
+
+    /// The preset named `name`, or the names there are.
+    pub fn parse(name: &str) -> std::result::Result<Self, String> {
+        [Self::None, Self::ZstdFast, Self::ZstdSmall]
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| format!("{name:?}: expected none, zstd_fast or zstd_small"))
+    }
+
+    /// `options` with this preset's compression.
+    pub fn apply(self, options: BagOptions) -> BagOptions {
+        let (zstd, zstd_level) = match self {
+            StoragePreset::None => (false, 0),
+            StoragePreset::ZstdFast => (true, 1),
+            StoragePreset::ZstdSmall => (true, 19),
+        };
+        BagOptions {
+            zstd,
+            zstd_level,
+            ..options
+        }
+    }
 }
 
 impl Default for BagOptions {
-    /// 768 KiB chunks, flushed at least once a second, zstd.
+    /// 768 KiB chunks, flushed at least once a second, zstd at its default level.
     fn default() -> Self {
         Self {
             chunk_size_bytes: 768 * 1024,
             max_unflushed: Duration::from_secs(1),
             zstd: true,
+            zstd_level: 0,
         }
     }
 }
@@ -231,6 +279,7 @@ impl BagWriter {
             .profile(PROFILE)
             .library(LIBRARY)
             .compression(options.zstd.then_some(Compression::Zstd))
+            .compression_level(options.zstd_level.min(22))
             .compression_threads(0)
             .chunk_size(Some(options.chunk_size_bytes.max(1)))
             .use_chunks(true)

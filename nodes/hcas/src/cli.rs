@@ -103,6 +103,8 @@ pub struct LaunchArgs {
     pub work_dir: Option<PathBuf>,
     #[command(flatten)]
     pub bag: BagArgs,
+    #[command(flatten)]
+    pub record: RecordArgs,
     /// ROS arguments for every node, after `--ros-args` (e.g. `--ros-args -r
     /// arbiter:cmd/reactive:=cmd/reactive_alt`).
     #[arg(last = true, allow_hyphen_values = true)]
@@ -119,6 +121,25 @@ pub struct BagArgs {
     pub no_bag: bool,
 }
 
+/// What a launch records, with `ros2 bag record`'s option names.
+#[derive(Args)]
+pub struct RecordArgs {
+    /// Record only these topics (with `--regex`, these and the matching ones).
+    #[arg(long, num_args = 1.., value_name = "TOPIC", conflicts_with = "no_bag")]
+    pub topics: Vec<String>,
+    /// Record the topics whose whole name matches this regular expression.
+    #[arg(short = 'e', long, value_name = "REGEX", conflicts_with = "no_bag")]
+    pub regex: Option<String>,
+    /// Leave out the topics whose whole name matches this regular expression
+    /// (e.g. `-x /viz`: it can be drawn again from the other topics).
+    #[arg(short = 'x', long, value_name = "REGEX", conflicts_with = "no_bag")]
+    pub exclude_regex: Option<String>,
+    /// Chunk compression: none, zstd_fast or zstd_small [default: zstd at its default
+    /// level].
+    #[arg(long, value_name = "PRESET", value_parser = hcas_bag::StoragePreset::parse, conflicts_with = "no_bag")]
+    pub storage_preset_profile: Option<hcas_bag::StoragePreset>,
+}
+
 #[derive(Args)]
 pub struct ReplayArgs {
     /// The bag.
@@ -127,7 +148,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
     /// Only these topics (`/clock` is replayed too).
-    #[arg(long, num_args = 1.., value_name = "TOPIC")]
+    #[arg(long, num_args = 1.., value_name = "TOPIC", conflicts_with = "no_bag")]
     pub topics: Vec<String>,
     /// Rename a topic, `FROM:=TO` (fully qualified names).
     #[arg(long, value_name = "FROM:=TO")]

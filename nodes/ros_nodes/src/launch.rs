@@ -51,8 +51,9 @@ use tokio::signal::unix::{signal, Signal, SignalKind};
 use crate::recorder::{BagTarget, Recorder, RecorderConfig};
 use crate::sensing_sim::STOP_DRAIN;
 use crate::summary::RunSummary;
+use crate::topic_filter::TopicFilter;
 use crate::NodeKind;
-use hcas_bag::{BagSummary, RunInfo};
+use hcas_bag::{BagOptions, BagSummary, RunInfo};
 use hcas_ros::Network;
 
 /// How to run a node.
@@ -351,6 +352,17 @@ fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
 /// [`start`], recording every topic into a new bag in `bag_dir` (see the module docs).
 /// Must run inside a tokio runtime.
 pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
+    start_recorded_with(cfg, bag_dir, &TopicFilter::default(), BagOptions::default())
+}
+
+/// [`start_recorded`], recording the topics `filter` keeps with `options`' chunking and
+/// compression.
+pub fn start_recorded_with(
+    cfg: &LaunchConfig,
+    bag_dir: &Path,
+    filter: &TopicFilter,
+    options: BagOptions,
+) -> Result<Launch> {
     let (signals, spec, fleet) = prepare(cfg)?;
     let info = run_info(cfg, &spec, &fleet);
     let mut rc = RecorderConfig::fleet(
@@ -364,6 +376,8 @@ pub fn start_recorded(cfg: &LaunchConfig, bag_dir: &Path) -> Result<Launch> {
     );
     // The simulator waits `stepping.timeout_s` for the recorder: a topic without a
     // publisher (a node skipped and not replaced) delays recording half of that.
+    rc.topics = filter.select(rc.topics)?;
+    rc.options = options;
     rc.wait_timeout = Duration::from_secs_f64(fleet.stepping.timeout_s / 2.0);
     rc.domain_id = cfg.domain_id;
     rc.network = if cfg.network {

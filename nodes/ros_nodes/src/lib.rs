@@ -53,6 +53,7 @@ pub mod recorder;
 pub mod replay;
 pub mod sensing_sim;
 pub mod summary;
+pub mod topic_filter;
 pub mod topics;
 pub mod viz;
 pub mod writers;

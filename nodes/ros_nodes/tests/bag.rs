@@ -263,3 +263,37 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
         "replayed span {span} s (recorded 0.58 s at rate 2)"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn a_recording_without_viz_uncompressed_still_reports_the_launch_metrics() {
+    let dir = tmp("filtered");
+    let steps = 20;
+    let filter =
+        hcas_ros_nodes::topic_filter::TopicFilter::new(vec![], None, Some("/viz")).unwrap();
+    let options = hcas_bag::StoragePreset::None.apply(BagOptions::default());
+    let l = launch::start_recorded_with(
+        &config(74, steps, &dir.join("work")),
+        &dir.join("bags"),
+        &filter,
+        options,
+    )
+    .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let (summary, written) =
+        tokio::time::timeout(Duration::from_secs(240), l.wait_recorded(|_| {}))
+            .await
+            .expect("the launch did not finish in 240 s")
+            .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    let bag = Bag::open(&written.expect("a bag").path).unwrap();
+    assert!(bag.channel("/viz").is_none(), "/viz left out");
+    assert!(bag.channel("/uav1/state").is_some());
+    let compression = bag.chunk_compression().expect("indexed");
+    assert_eq!(
+        compression.keys().collect::<Vec<_>>(),
+        [""],
+        "{compression:?}"
+    );
+    let r = report(&bag).unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.complete);
+    assert_eq!(r.metrics, summary.metrics);
+}
