@@ -21,6 +21,7 @@ pub mod perception;
 pub mod plos;
 pub mod regions;
 pub mod scenario;
+pub mod spatial;
 
 pub use command::LayerCommand;
 pub use intent::Intent;

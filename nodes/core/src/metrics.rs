@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 use crate::kinematics::UavState;
 use crate::object::{Layer, ObjectKind, ObjectSnapshot};
 use crate::path::ClosedPath;
+use crate::spatial::Grid;
 
 /// One UAV at one sample: its pose, the heading rate applied over the last step and
 /// the layer that commanded it.
@@ -92,6 +93,7 @@ pub struct MetricsAccumulator {
     period_s: f64,
     /// Original reference path of each UAV, indexed like the frames' `uavs`.
     references: Vec<ClosedPath>,
+    /// The (UAV, object) pairs within R_s at the last frame.
     inside: BTreeSet<(u32, u32)>,
     last: Option<Vec<(Point2<f64>, f64)>>,
     steps: u64,
@@ -149,25 +151,56 @@ impl MetricsAccumulator {
             }
             self.layer_counts[u.layer.code() as usize] += 1;
         }
+        // Only pairs that can count are visited: those within R_s (failures) and
+        // those closer than the smallest separation so far (every pair on the
+        // first frame), found through a grid in frame order, so the events and
+        // minima are those of visiting every pair.
+        let uav_reach_m = self.radius_safe_m.max(self.min_uav_separation_m);
+        let largest_radius_m = frame
+            .obstacles
+            .iter()
+            .map(|o| o.radius_m)
+            .fold(0.0, f64::max);
+        let obstacle_reach_m = self.radius_safe_m.max(self.min_separation_m) + largest_radius_m;
+        let uavs = Grid::new(now.iter().map(|n| n.0), uav_reach_m);
+        let obstacles = Grid::new(frame.obstacles.iter().map(|o| o.position), obstacle_reach_m);
+        let mut inside = BTreeSet::new();
+        let mut near = Vec::new();
         for (i, u) in frame.uavs.iter().enumerate() {
             let p = now[i].0;
-            for (j, other) in frame.uavs.iter().enumerate() {
-                if i != j {
-                    let d = (now[j].0 - p).norm();
-                    self.min_uav_separation_m = self.min_uav_separation_m.min(d);
-                    self.observe(frame.step, u.id, other.id, ObjectKind::Uav, p, d);
-                }
+            uavs.candidates(&p, uav_reach_m, &mut near);
+            for &j in near.iter().filter(|&&j| j != i) {
+                let d = (now[j].0 - p).norm();
+                self.min_uav_separation_m = self.min_uav_separation_m.min(d);
+                let other = &frame.uavs[j];
+                self.observe(
+                    &mut inside,
+                    frame.step,
+                    u.id,
+                    other.id,
+                    ObjectKind::Uav,
+                    p,
+                    d,
+                );
             }
-            for o in &frame.obstacles {
-                self.observe(frame.step, u.id, o.id, o.kind, p, o.distance_from(&p));
+            obstacles.candidates(&p, obstacle_reach_m, &mut near);
+            for o in near.iter().map(|&j| &frame.obstacles[j]) {
+                let d = o.distance_from(&p);
+                self.observe(&mut inside, frame.step, u.id, o.id, o.kind, p, d);
             }
         }
+        self.inside = inside;
         self.last = Some(now);
         self.steps += 1;
     }
 
+    /// One (UAV, object) pair at distance `d` of this frame: a failure event when it
+    /// is within R_s and was not at the last frame; `inside` collects the pairs
+    /// within R_s of this frame.
+    #[allow(clippy::too_many_arguments)]
     fn observe(
         &mut self,
+        inside: &mut BTreeSet<(u32, u32)>,
         step: u64,
         uav: u32,
         object: u32,
@@ -177,7 +210,8 @@ impl MetricsAccumulator {
     ) {
         self.min_separation_m = self.min_separation_m.min(d);
         if d <= self.radius_safe_m {
-            if self.inside.insert((uav, object)) {
+            inside.insert((uav, object));
+            if !self.inside.contains(&(uav, object)) {
                 self.events.push(FailureEvent {
                     step,
                     uav_id: uav,
@@ -186,8 +220,6 @@ impl MetricsAccumulator {
                     position: p,
                 });
             }
-        } else {
-            self.inside.remove(&(uav, object));
         }
     }
 
@@ -261,6 +293,98 @@ mod tests {
 
     /// The paper's Test 1 figure: 5 UAVs fly 5000 steps at 19 m/s (9500 m each) and
     /// the fleet records 43 entries → 9500 / 43 = 220.93 m.
+    /// Every pair of every frame visited, in frame order: the events and minima
+    /// the grid must reproduce.
+    fn brute_force(frames: &[TruthFrame], radius_safe_m: f64) -> (Vec<FailureEvent>, f64, f64) {
+        let mut inside = BTreeSet::new();
+        let (mut events, mut min_all, mut min_uav) = (Vec::new(), f64::INFINITY, f64::INFINITY);
+        for f in frames {
+            for u in &f.uavs {
+                let p = u.state.position();
+                let uavs = f.uavs.iter().filter(|o| o.id != u.id).map(|o| {
+                    let d = (o.state.position() - p).norm();
+                    min_uav = min_uav.min(d);
+                    (o.id, ObjectKind::Uav, d)
+                });
+                let uavs: Vec<_> = uavs.collect();
+                let obstacles = f
+                    .obstacles
+                    .iter()
+                    .map(|o| (o.id, o.kind, o.distance_from(&p)));
+                for (id, kind, d) in uavs.into_iter().chain(obstacles) {
+                    min_all = min_all.min(d);
+                    if d > radius_safe_m {
+                        inside.remove(&(u.id, id));
+                    } else if inside.insert((u.id, id)) {
+                        events.push(FailureEvent {
+                            step: f.step,
+                            uav_id: u.id,
+                            object_id: id,
+                            object_kind: kind,
+                            position: p,
+                        });
+                    }
+                }
+            }
+        }
+        (events, min_all, min_uav)
+    }
+
+    #[test]
+    fn the_grid_visits_every_pair_that_counts() {
+        // 40 UAVs and 15 obstacles wandering in a 600 m square: many entries, exits
+        // and re-entries, pairs far apart too.
+        let mut next = crate::spatial::tests::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut positions: Vec<(f64, f64)> =
+            (0..55).map(|_| (next() * 600.0, next() * 600.0)).collect();
+        let mut frames = Vec::new();
+        for step in 0..60 {
+            for p in &mut positions {
+                p.0 += (next() - 0.5) * 40.0;
+                p.1 += (next() - 0.5) * 40.0;
+            }
+            frames.push(TruthFrame {
+                step,
+                uavs: (0..40)
+                    .map(|i| {
+                        uav(
+                            i as u32 + 1,
+                            positions[i].0,
+                            positions[i].1,
+                            0.1,
+                            Layer::Track,
+                        )
+                    })
+                    .collect(),
+                obstacles: (40..55)
+                    .map(|i| {
+                        obstacle(
+                            i as u32 + 100,
+                            ObjectKind::Dynamic,
+                            positions[i].0,
+                            positions[i].1,
+                            1.0 + (i % 4) as f64 * 5.0,
+                        )
+                    })
+                    .collect(),
+            });
+        }
+        let mut m = MetricsAccumulator::new(
+            30.0,
+            0.1,
+            (0..40).map(|i| straight_path(i as f64)).collect(),
+        );
+        frames.iter().for_each(|f| m.add(f));
+        let got = m.finish();
+        let (events, min_all, min_uav) = brute_force(&frames, 30.0);
+        assert!(events.len() > 50, "{} events", events.len());
+        assert_eq!(got.failure_events, events);
+        assert_eq!(
+            (got.min_separation_m, got.min_uav_separation_m),
+            (min_all, min_uav)
+        );
+    }
+
     #[test]
     fn paper_mean_collision_free_distance() {
         let refs: Vec<_> = (0..5).map(|i| straight_path(i as f64 * 1000.0)).collect();
