@@ -53,6 +53,15 @@ pub fn detect(
     status(conflicts)
 }
 
+/// The farthest a neighbour can be from the UAV at step k, its position at k read
+/// from its intent (`Intent::position_at(k)`), and still be judged \[m\]: the
+/// larger of R_o and `early_range_m` (beyond it a neighbour has no region, see
+/// `Context::assess`). A caller may leave farther neighbours out of
+/// [`DetectorInputs::intents`].
+pub fn neighbour_range_m(params: &DetectorParams, regions: &RegionParams) -> f64 {
+    regions.radius_outer_m.max(params.early_range_m)
+}
+
 /// The conflicts with the neighbours, each known through its intent of k−1 (the
 /// UAV's own intent skipped).
 fn neighbour_conflicts(
@@ -299,6 +308,24 @@ pub(crate) mod tests {
         let s = run(own, &[], &[bird]);
         assert!(s.middle, "{s:?}");
         assert!(s.conflicts[0].predicted_min_distance_m < 30.0);
+    }
+
+    #[test]
+    fn neighbours_beyond_the_range_are_never_judged() {
+        let params = DetectorParams {
+            early_range_m: 200.0,
+            ..PARAMS
+        };
+        let range = neighbour_range_m(&params, &REGIONS);
+        assert_eq!(range, 200.0);
+        assert_eq!(neighbour_range_m(&PARAMS, &REGIONS), 80.0);
+        // Head-on, closing at 38 m/s: 190 m off it meets the UAV within τ_w = 5 s.
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let at = |x: f64| [intent(2, 100, UavState::new(x, 0.0, PI))];
+        let near = run_with_params(&params, own, &[], &at(190.0), &[]);
+        assert!(near.outer && near.conflicts.len() == 1, "{near:?}");
+        let far = run_with_params(&params, own, &[], &at(range + 0.5), &[]);
+        assert!(far.conflicts.is_empty(), "{far:?}");
     }
 
     #[test]

@@ -84,5 +84,5 @@ mod blocking;
 mod detect;
 mod params;
 
-pub use detect::{detect, DetectorInputs};
+pub use detect::{detect, neighbour_range_m, DetectorInputs};
 pub use params::DetectorParams;

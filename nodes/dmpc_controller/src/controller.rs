@@ -603,7 +603,7 @@ impl DmpcController {
             let tj = j as f64 * t;
             (v * w * tj * tj).min(2.0 * v * tj)
         };
-        let warning_steps = ((params.warning_time_s / t + 1e-9).floor() as usize).clamp(1, n);
+        let warning_steps = warning_steps(&params, t);
         // Per track: its half-planes (normal, nominal margin) at j = 1..=N, and —
         // if one can bind within τ_w — its closest predicted approach, by which the
         // tracks compete for the slots of their class.
@@ -692,6 +692,43 @@ impl DmpcController {
         }
         (status, seconds)
     }
+}
+
+/// τ_w in horizon steps: tracks get half-planes only for a conflict within them
+/// (at least 1, at most N).
+fn warning_steps(params: &DmpcParams, period_s: f64) -> usize {
+    ((params.warning_time_s / period_s + 1e-9).floor() as usize).clamp(1, params.horizon_steps)
+}
+
+/// The farthest a neighbour can be from the UAV at step k, its position at k read
+/// from its intent (`Intent::position_at(k)`), and still get a half-plane \[m\]:
+/// a neighbour farther away changes nothing in the controller's answer, so a
+/// caller may leave it out of [`DmpcInputs::neighbours`].
+///
+/// A track is admitted when, at some horizon step j ≤ W (τ_w in steps), its
+/// half-plane's nominal margin |p̄_j − c_j|·cos θ − d is within the reach
+/// min(V·ω_max·(jT)², 2V·jT) ≤ 2V·jT of the linearised model, θ the normal's
+/// rotation (|θ| ≤ θ_max, the largest of the neighbour rotations) and
+/// d = R_s + `separation_margin_m`. The own nominal moves at most V·jT from its
+/// position at k and the neighbour's planned centre at most
+/// `neighbour_speed_m_s`·jT (an intent whose planned states are at most that
+/// speed apart, as the arbiter's are), so an admitted neighbour was at most
+/// (d + 2V·WT) / cos θ_max + (V + V_n)·WT away at k.
+pub fn neighbour_range_m(
+    params: &DmpcParams,
+    regions: &RegionParams,
+    vehicle: &VehicleParams,
+    neighbour_speed_m_s: f64,
+) -> f64 {
+    let horizon_s = warning_steps(params, vehicle.period_s) as f64 * vehicle.period_s;
+    let rotation_rad = params
+        .neighbour_normal_rotation_rad
+        .abs()
+        .max(params.neighbour_give_way_rotation_max_rad.abs());
+    let separation_m = regions.radius_safe_m + params.separation_margin_m;
+    let v = vehicle.speed_m_s;
+    (separation_m + 2.0 * v * horizon_s) / rotation_rad.cos()
+        + (v + neighbour_speed_m_s) * horizon_s
 }
 
 /// The velocity of `track`'s centre over the step into horizon step j [m/s] (over

@@ -154,7 +154,7 @@ mod qp;
 
 pub use clarabel::algebra::CscMatrix;
 pub use controller::{
-    reference_trajectory, DmpcController, DmpcError, DmpcInputs, DmpcOutput, RecordedQp,
-    ReferenceSample, SolveStatus,
+    neighbour_range_m, reference_trajectory, DmpcController, DmpcError, DmpcInputs, DmpcOutput,
+    RecordedQp, ReferenceSample, SolveStatus,
 };
 pub use params::DmpcParams;

@@ -4,13 +4,16 @@ use hcas_core::intent::Intent;
 use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame};
 use hcas_core::path::ClosedPath;
 use hcas_core::scenario::{Scenario, SensingMode, MAX_STEPS};
-use hcas_core::{Layer, ObjectSnapshot};
+use hcas_core::spatial::Grid;
+use hcas_core::{Layer, ObjectSnapshot, UavState};
 use hcas_sensing_sim::PlacementError;
 use hcas_stack::Policy;
 
 use hcas_stack::fleet_params::FleetParams;
 use hcas_stack::sim::{SimStage, UavObservation};
-use hcas_stack::stack::{StackInputs, StackOutputs, UavStack};
+use hcas_stack::stack::{neighbour_range_m, StackInputs, StackOutputs, UavStack};
+use nalgebra::Point2;
+use rayon::prelude::*;
 
 /// One UAV at step k, as [`RunObserver::on_step`] sees it.
 #[derive(Debug, Clone, Copy)]
@@ -113,6 +116,72 @@ pub struct RunOutput {
     pub frames: Vec<TruthFrame>,
 }
 
+/// The intents stamped k − 1 indexed by where they put their UAV at k
+/// (`Intent::position_at(k)`), for each UAV's neighbour set.
+struct Neighbours<'a> {
+    intents: &'a [Intent],
+    positions: Vec<Point2<f64>>,
+    grid: Grid,
+}
+
+impl<'a> Neighbours<'a> {
+    /// `widest_m` is the largest range [`Self::near`] is asked for (the grid's cell).
+    fn new(intents: &'a [Intent], step: u64, widest_m: f64) -> Self {
+        let positions: Vec<Point2<f64>> = intents.iter().map(|i| i.position_at(step)).collect();
+        let grid = Grid::new(positions.iter().copied(), widest_m);
+        Self {
+            intents,
+            positions,
+            grid,
+        }
+    }
+
+    /// What UAV `own_id` at `own` reads of `/fleet/intent`: its own intent and every
+    /// one within `range_m` (or with a non-finite position), in fleet order. By
+    /// [`neighbour_range_m`] the intents left out change none of its layers.
+    fn near(
+        &self,
+        own_id: u32,
+        own: &UavState,
+        range_m: f64,
+        scratch: &mut Vec<usize>,
+    ) -> Vec<Intent> {
+        let own = own.position();
+        self.grid.candidates(&own, range_m, scratch);
+        scratch
+            .iter()
+            .filter(|&&i| {
+                let distance_m = (self.positions[i] - own).norm();
+                self.intents[i].uav_id == own_id || distance_m <= range_m || distance_m.is_nan()
+            })
+            .map(|&i| self.intents[i].clone())
+            .collect()
+    }
+}
+
+/// Every UAV's stack in fleet order, on its scenario path with its parameters,
+/// `policy` (when set) replacing each arbiter's.
+pub fn stacks(
+    scenario: &Scenario,
+    params: &FleetParams,
+    policy: Option<Policy>,
+) -> Result<Vec<UavStack>, hcas_dmpc_controller::DmpcError> {
+    scenario
+        .spec
+        .uavs
+        .iter()
+        .zip(&scenario.paths)
+        .zip(&params.uavs)
+        .map(|((u, path), p)| {
+            let mut p = p.clone();
+            if let Some(policy) = policy {
+                p.policy = policy;
+            }
+            UavStack::new(u.id, path.clone(), p)
+        })
+        .collect()
+}
+
 /// Runs `config.steps` cycles; `progress(k)` is called after each step k.
 pub fn run(
     scenario: &Scenario,
@@ -144,20 +213,7 @@ pub fn run_observed(
         });
     }
     let mut sim = SimStage::new(scenario, &params.sim, config.sensing, config.seed)?;
-    let mut stacks = scenario
-        .spec
-        .uavs
-        .iter()
-        .zip(&scenario.paths)
-        .zip(&params.uavs)
-        .map(|((u, path), p)| {
-            let mut p = p.clone();
-            if let Some(policy) = config.policy {
-                p.policy = policy;
-            }
-            UavStack::new(u.id, path.clone(), p)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut stacks = stacks(scenario, params, config.policy)?;
     let mut metrics = MetricsAccumulator::new(
         params.sim.regions.radius_safe_m,
         params.sim.vehicle.period_s,
@@ -173,19 +229,38 @@ pub fn run_observed(
     if config.keep_frames {
         frames.push(first);
     }
+    let neighbour_speed_m_s = params
+        .uavs
+        .iter()
+        .map(|p| p.vehicle.speed_m_s)
+        .fold(0.0, f64::max);
+    let ranges_m: Vec<f64> = params
+        .uavs
+        .iter()
+        .map(|p| neighbour_range_m(p, neighbour_speed_m_s))
+        .collect();
+    let widest_m = ranges_m.iter().copied().fold(0.0, f64::max);
     for k in 0..config.steps {
+        let observations = sim.observe();
+        let neighbours = Neighbours::new(&intents, k, widest_m);
+        let outputs: Vec<StackOutputs> = stacks
+            .par_iter_mut()
+            .zip(&observations)
+            .zip(&ranges_m)
+            .map_init(Vec::new, |near, ((stack, uav), &range_m)| {
+                let intents = neighbours.near(stack.id, &uav.state, range_m, near);
+                stack.step(&StackInputs {
+                    step: k,
+                    state: &uav.state,
+                    last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
+                    detections: &uav.detections,
+                    intents: &intents,
+                })
+            })
+            .collect();
         let mut commands = Vec::with_capacity(stacks.len());
         let mut next_intents = Vec::with_capacity(stacks.len());
-        let observations = sim.observe();
-        let mut outputs = Vec::with_capacity(stacks.len());
-        for (i, (stack, uav)) in stacks.iter_mut().zip(&observations).enumerate() {
-            let out = stack.step(&StackInputs {
-                step: k,
-                state: &uav.state,
-                last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
-                detections: &uav.detections,
-                intents: &intents,
-            });
+        for (i, out) in outputs.iter().enumerate() {
             stats.fallbacks += u64::from(out.decision.fallbacks > 0);
             if out.dmpc.solve_time_s > 0.0 {
                 stats.dmpc_solves += 1;
@@ -199,7 +274,6 @@ pub fn run_observed(
             commands.push(out.decision.command.heading_rate_rad_s);
             layers[i] = out.decision.command.layer;
             next_intents.push(out.intent.clone());
-            outputs.push(out);
         }
         let truth = sim.truth();
         let uavs: Vec<UavStep> = observations

@@ -65,5 +65,5 @@ mod threats;
 
 pub use law::law;
 pub use params::ReactiveParams;
-pub use search::{command, ReactiveCommand};
+pub use search::{command, neighbour_range_m, ReactiveCommand};
 pub use threats::{threats, Threat};

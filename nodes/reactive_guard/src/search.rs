@@ -40,6 +40,35 @@ impl Candidate {
     }
 }
 
+/// Candidate roll-outs are scored over this many steps of the period (at least 1).
+fn lookahead_steps(params: &ReactiveParams, period_s: f64) -> usize {
+    ((params.lookahead_s / period_s).round() as usize).max(1)
+}
+
+/// The farthest a neighbour can be from the UAV at step k, its position at k read
+/// from its intent (`Intent::position_at(k)`), and still change [`command`]'s
+/// answer \[m\]: a caller may leave farther neighbours out of `intents`.
+///
+/// A candidate's score is its smallest predicted distance from any object over
+/// the lookahead L, and only min(score, R_s + `safe_margin_m`) decides (see the
+/// crate doc). The own roll-out moves at most V·L from the UAV's position and a
+/// neighbour, predicted at its intent's velocity at k (at most
+/// `neighbour_speed_m_s` for an intent whose planned states are at most that speed
+/// apart, as the arbiter's are), at most `neighbour_speed_m_s`·L: a neighbour
+/// farther than R_s + `safe_margin_m` + (V + V_n)·L never lowers a score below the
+/// safe distance. A neighbour in conflict is within the detector's range anyway.
+pub fn neighbour_range_m(
+    params: &ReactiveParams,
+    regions: &RegionParams,
+    vehicle: &VehicleParams,
+    neighbour_speed_m_s: f64,
+) -> f64 {
+    let lookahead_s = lookahead_steps(params, vehicle.period_s) as f64 * vehicle.period_s;
+    regions.radius_safe_m
+        + params.safe_margin_m
+        + (vehicle.speed_m_s + neighbour_speed_m_s) * lookahead_s
+}
+
 /// The inner layer's command at step `step` (see the crate doc for the rule).
 /// `intents` are the neighbours' (stamped k−1), `previous_rad_s` the command the UAV
 /// applied at k−1 (none at the start).
@@ -55,7 +84,7 @@ pub fn command(
     vehicle: &VehicleParams,
     regions: &RegionParams,
 ) -> ReactiveCommand {
-    let steps = ((params.lookahead_s / vehicle.period_s).round() as usize).max(1);
+    let steps = lookahead_steps(params, vehicle.period_s);
     let samples = steps + 1;
     let inner_conflicts: Vec<Conflict> = status
         .conflicts
@@ -160,6 +189,7 @@ pub fn command(
 mod tests {
     use super::*;
     use crate::params::tests::PARAMS;
+    use hcas_core::Layer;
     use hcas_test_support::{building, intent_of, REGIONS, VEHICLE};
     use std::f64::consts::PI;
 
@@ -195,6 +225,71 @@ mod tests {
             time_to_min_s: t,
             blocks_path: false,
         }
+    }
+
+    #[test]
+    fn neighbours_beyond_the_range_change_nothing() {
+        // Primary: a building dead ahead; neighbours just beyond the range from
+        // every bearing, flying at the UAV or turning hard, leave the answer as it
+        // is without them.
+        let range = neighbour_range_m(&PARAMS, &REGIONS, &VEHICLE, VEHICLE.speed_m_s);
+        assert!(
+            (range - (30.0 + 10.0 + 2.0 * 19.0 * 3.0)).abs() < 1e-9,
+            "{range}"
+        );
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let detections = [building(1, 50.0, 0.0, 5.0)];
+        let status = ConflictStatus {
+            inner: true,
+            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
+            ..Default::default()
+        };
+        let alone = react(&own, Some(0.3), &status, &detections);
+        let mut far = Vec::new();
+        for b in 0..24 {
+            let bearing = b as f64 * PI / 12.0;
+            let d = range + 2.0;
+            let (x, y) = (d * bearing.cos(), d * bearing.sin());
+            for (id, turn) in [(10, 0.0), (11, 0.6), (12, -0.6)] {
+                // Its intent of step −1… as of step 0: at (x, y) now, heading at the UAV.
+                let state = UavState::new(x, y, bearing + PI);
+                let i = intent_of(id + 3 * b, 0, Layer::Track, state, vec![turn; 40]);
+                assert!((i.position_at(0) - own.position()).norm() > range);
+                far.push(i);
+            }
+        }
+        let c = command(
+            0,
+            &own,
+            Some(0.3),
+            &status,
+            &far,
+            &detections,
+            &PARAMS,
+            &VEHICLE,
+            &REGIONS,
+        );
+        assert_eq!(c, alone);
+        // Inside the range a neighbour on a collision course does change it.
+        let near = [intent_of(
+            99,
+            0,
+            Layer::Track,
+            UavState::new(30.0, 60.0, -0.5 * PI),
+            vec![0.0; 40],
+        )];
+        let c = command(
+            0,
+            &own,
+            Some(0.3),
+            &status,
+            &near,
+            &detections,
+            &PARAMS,
+            &VEHICLE,
+            &REGIONS,
+        );
+        assert_ne!(c, alone);
     }
 
     #[test]

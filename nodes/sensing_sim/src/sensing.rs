@@ -61,6 +61,11 @@ impl SensingModel {
         }
     }
 
+    /// The surface distance beyond which nothing is seen \[m\]: R_d.
+    pub fn range_m(&self) -> f64 {
+        self.regions.radius_detect_m
+    }
+
     /// Whether `object` is seen at `step` by UAV `uav_id` at `uav`.
     pub fn detects(&self, step: u64, uav_id: u32, uav: &UavState, object: &ObjectSnapshot) -> bool {
         let p = self.probability(object.distance_from(&uav.position()));

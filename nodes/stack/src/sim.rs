@@ -6,8 +6,10 @@
 
 use hcas_core::metrics::{TruthFrame, UavSample};
 use hcas_core::scenario::{Scenario, SensingMode};
+use hcas_core::spatial::Grid;
 use hcas_core::{Layer, ObjectSnapshot, UavState};
 use hcas_sensing_sim::{PlacementError, SensingModel, World};
+use rayon::prelude::*;
 
 use crate::fleet_params::SimParams;
 
@@ -62,18 +64,28 @@ impl SimStage {
         self.world.obstacles()
     }
 
-    /// Every UAV's state and detections at k, in fleet order.
+    /// Every UAV's state and detections at k, in fleet order. Each UAV's sensor is
+    /// offered only the objects a grid finds within R_d + the largest radius of
+    /// its position (a superset of those it can see, in world order), the UAVs
+    /// sensed in parallel: the detections are those of offering every object.
     pub fn observe(&self) -> Vec<UavObservation> {
         let k = self.world.step();
         let truth = self.world.obstacles();
+        let largest_radius_m = truth.iter().map(|o| o.radius_m).fold(0.0, f64::max);
+        let reach_m = self.model.range_m() + largest_radius_m;
+        let grid = Grid::new(truth.iter().map(|o| o.position), reach_m);
         self.world
             .uavs()
-            .iter()
-            .map(|u| UavObservation {
-                id: u.id,
-                state: u.state,
-                last_heading_rate_rad_s: u.last_heading_rate_rad_s,
-                detections: self.model.sense(k, u.id, &u.state, &truth),
+            .par_iter()
+            .map_init(Vec::new, |near, u| {
+                grid.candidates(&u.state.position(), reach_m, near);
+                let offered: Vec<ObjectSnapshot> = near.iter().map(|&i| truth[i]).collect();
+                UavObservation {
+                    id: u.id,
+                    state: u.state,
+                    last_heading_rate_rad_s: u.last_heading_rate_rad_s,
+                    detections: self.model.sense(k, u.id, &u.state, &offered),
+                }
             })
             .collect()
     }

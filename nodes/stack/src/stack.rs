@@ -387,6 +387,33 @@ pub struct StackOutputs {
     pub intent: Intent,
 }
 
+/// Added to the layers' neighbour ranges so that rounding never decides \[m\].
+const RANGE_MARGIN_M: f64 = 1.0;
+
+/// The farthest a neighbour can be from a UAV with parameters `p` at step k, its
+/// position at k read from its intent stamped k − 1 (`Intent::position_at(k)`),
+/// and still change any of the UAV's layers at k \[m\]: the largest of the
+/// detector's, the DMPC's and the reactive guard's ranges (each derived where the
+/// layer is, from its horizon, radii and the speeds) plus a metre. Neighbours
+/// planned no faster than `neighbour_speed_m_s` (the arbiter's intents move at
+/// their UAV's cruise speed); the UAV's own intent is never left out.
+pub fn neighbour_range_m(p: &UavParams, neighbour_speed_m_s: f64) -> f64 {
+    let detector = hcas_conflict_detector::neighbour_range_m(&p.detector, &p.regions);
+    let dmpc = hcas_dmpc_controller::neighbour_range_m(
+        &p.dmpc,
+        &p.regions,
+        &p.vehicle,
+        neighbour_speed_m_s,
+    );
+    let reactive = hcas_reactive_guard::neighbour_range_m(
+        &p.reactive,
+        &p.regions,
+        &p.vehicle,
+        neighbour_speed_m_s,
+    );
+    detector.max(dmpc).max(reactive) + RANGE_MARGIN_M
+}
+
 /// One UAV's five stages and their state.
 #[derive(Debug)]
 pub struct UavStack {
