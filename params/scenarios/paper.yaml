@@ -7,7 +7,7 @@
 # 110 m from the origin at 72° steps; UAVs 2 and 4 fly clockwise, the others
 # counter-clockwise, so crossings are head-on as well as angled.
 # Units are in the key names: metres, metres per second, radians.
-# Bounds (nodes/core/src/scenario.rs): steps ≤ 1,000,000; 1 to 100 UAVs; at most 10,000
+# Bounds (nodes/core/src/scenario.rs): steps ≤ 1,000,000; 1 to 10,000 UAVs (100 for `hcas launch`); at most 10,000
 # static and 10,000 dynamic obstacles; coordinates and radii within 10,000 km; obstacle
 # speeds ≤ 1,000 m/s; heading noise ≤ 100 rad/√s; a path of at most 100,000 samples of V·T.
 name: paper

@@ -353,9 +353,12 @@ fn non_negative(key: &str, v: f64, unit: &str, max: f64) -> Result<(), Invalid> 
 /// Most steps of a run: 10⁶ (28 h at T = 0.1 s). A run's bag takes about 37 kB a step
 /// for the paper's five UAVs (37 GB at the bound), and a report holds every frame.
 pub const MAX_STEPS: u64 = 1_000_000;
-/// Most UAVs: each runs five nodes (500 processes at the bound), and every UAV's
-/// intent reaches every other each step.
-pub const MAX_UAVS: usize = 100;
+/// Most UAVs of a scenario: the in-process runner's work per UAV is bounded by its
+/// neighbours, not the fleet (`hcas_core::spatial`), so a fleet of 10⁴ fits in memory.
+pub const MAX_UAVS: usize = 10_000;
+/// Most UAVs `hcas launch` starts over DDS: each runs five nodes (500 processes at
+/// the bound), and every UAV's intent reaches every other each step.
+pub const MAX_LAUNCH_UAVS: usize = 100;
 /// Most static, and most dynamic, obstacles: `/world/truth` carries every object in one
 /// message, and a node refuses an array of more than 100,000 elements.
 pub const MAX_OBSTACLES: usize = 10_000;

@@ -5,6 +5,7 @@
 //! are `hcas_stack`'s, the very code the DDS nodes call.
 
 pub mod experiment;
+pub mod grid;
 pub mod run;
 pub mod table;
 

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
-use hcas_core::scenario::{SensingMode, MAX_STEPS};
+use hcas_core::scenario::{SensingMode, MAX_OBSTACLES, MAX_STEPS, MAX_UAVS};
+use hcas_experiment::grid::SPACING_RANGE_M;
 use hcas_stack::Policy;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -56,6 +57,72 @@ pub enum Command {
     /// Draw a scenario (reference paths, obstacles, initial positions) as SVG; with
     /// `--steps N` also fly it and draw the tracks.
     Plot(PlotArgs),
+    /// Generate a scenario file.
+    #[command(subcommand)]
+    Scenario(ScenarioCommand),
+    /// Measure the in-process runner and print a table (a benchmark, not a test).
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+pub enum ScenarioCommand {
+    /// N UAVs at constant density: a square grid of cells, each UAV on a rounded
+    /// triangle about its cell crossing its neighbours' paths, buildings on the
+    /// paths, birds on random walks (nodes/experiment/src/grid.rs).
+    Grid(GridArgs),
+}
+
+#[derive(Args)]
+pub struct GridArgs {
+    /// Number of UAVs.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_UAVS as u64))]
+    pub uavs: u64,
+    /// Distance between neighbouring cells [m].
+    #[arg(long, default_value_t = 300.0, value_parser = parse_spacing)]
+    pub spacing_m: f64,
+    /// Buildings on the paths [default: one per UAV].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=MAX_OBSTACLES as u64))]
+    pub buildings: Option<u64>,
+    /// Birds on random walks [default: one per two UAVs].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=MAX_OBSTACLES as u64))]
+    pub birds: Option<u64>,
+    /// Control cycles.
+    #[arg(long, default_value_t = 5000, value_parser = clap::value_parser!(u64).range(1..=MAX_STEPS))]
+    pub steps: u64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The scenario's name [default: scale-<N>].
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Where to write the scenario YAML.
+    #[arg(short, long, value_name = "FILE.yaml")]
+    pub output: PathBuf,
+}
+
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Fleets of growing size at constant density (`hcas scenario grid`),
+    /// hierarchical policy, deterministic sensing: cost per UAV-step, steps per
+    /// second against real time, peak memory.
+    Scale(ScaleArgs),
+}
+
+#[derive(Args)]
+pub struct ScaleArgs {
+    /// Fleet sizes.
+    #[arg(long, value_delimiter = ',', default_values_t = [10, 25, 100, 1000],
+          value_parser = clap::value_parser!(u64).range(1..=MAX_UAVS as u64))]
+    pub uavs: Vec<u64>,
+    /// Control cycles per run.
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..=MAX_STEPS))]
+    pub steps: u64,
+    /// Runs per fleet size (the median is reported).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub runs: u64,
+    /// ROS 2 parameter file used instead of params/paper.yaml.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -254,6 +321,17 @@ fn at_least_one(s: &str) -> Result<usize, String> {
         Ok(0) => Err("expected 1 or more".into()),
         Ok(n) => Ok(n),
         Err(e) => Err(format!("expected a whole number ≥ 1 ({e})")),
+    }
+}
+
+/// A grid spacing within [`SPACING_RANGE_M`].
+fn parse_spacing(s: &str) -> Result<f64, String> {
+    let (min, max) = SPACING_RANGE_M;
+    match s.parse::<f64>() {
+        Ok(v) if (min..=max).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected a spacing from {min} to {max} m, found {s:?}"
+        )),
     }
 }
 

@@ -57,6 +57,11 @@ pub struct InputFiles {
     pub overrides: Vec<(String, ParamValue)>,
 }
 
+/// `given`, else `params/paper.yaml`, loaded.
+pub fn params_file(given: &Option<PathBuf>) -> Result<ParamFile> {
+    Ok(ParamFile::load(&resolve(given, "params/paper.yaml"))?)
+}
+
 impl Common {
     pub fn files(&self) -> Result<InputFiles> {
         Ok(InputFiles {

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use hcas_ros_nodes::NodeKind;
 
-use crate::cli::{Cli, Command};
+use crate::cli::{BenchCommand, Cli, Command, ScenarioCommand};
 
 fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
@@ -39,6 +39,8 @@ fn main() -> Result<ExitCode> {
         Command::Experiment(a) => commands::experiment::experiment(a)?,
         Command::Compare(a) => commands::compare::compare(a)?,
         Command::Plot(a) => commands::plot::plot(a)?,
+        Command::Scenario(ScenarioCommand::Grid(a)) => commands::scenario::grid(a)?,
+        Command::Bench(BenchCommand::Scale(a)) => commands::bench::scale(a)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -308,7 +308,7 @@ fn parameters_beyond_their_physical_bounds_are_named_errors() {
 fn scenario_values_beyond_their_bounds_are_named_errors() {
     let paper = paper_scenario();
     let mut many = String::from("uavs:\n");
-    for id in 1001..1097 {
+    for id in 100_001..110_097 {
         many.push_str(&format!(
             "  - id: {id}\n    path: {{polygon: {{vertices_m: [[0, 0], [100, 0], [0, 100]]}}}}\n"
         ));
@@ -325,7 +325,7 @@ fn scenario_values_beyond_their_bounds_are_named_errors() {
         (
             "uavs.yaml",
             paper.replace("uavs:\n", &many),
-            vec!["uavs", "expected 1 to 100 UAVs, found 101"],
+            vec!["uavs", "expected 1 to 10000 UAVs, found 10101"],
         ),
         (
             "center.yaml",

@@ -2,8 +2,9 @@
 
 use std::os::unix::process::CommandExt;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use hcas_core::params::ParamValue;
+use hcas_core::scenario::{ScenarioFile, MAX_LAUNCH_UAVS};
 use hcas_experiment::table;
 use hcas_ros_nodes::diagnostics;
 use hcas_ros_nodes::launch::{self, LaunchConfig, LostNode, NodeProgram};
@@ -46,6 +47,14 @@ fn launch_in_private_namespace_if_needed(a: &LaunchArgs) -> Result<()> {
 pub fn launch(a: LaunchArgs) -> Result<()> {
     launch_in_private_namespace_if_needed(&a)?;
     let files = a.common.files()?;
+    let uavs = ScenarioFile::load(&files.scenario)?.uavs.len();
+    if uavs > MAX_LAUNCH_UAVS {
+        bail!(
+            "{}: {uavs} UAVs; `hcas launch` starts at most {MAX_LAUNCH_UAVS} over DDS (five \
+             processes each); `hcas simulate` runs larger fleets in-process",
+            files.scenario.display()
+        );
+    }
     let mut overrides = files.overrides;
     if let Some(p) = a.policy {
         overrides.push(("policy".into(), ParamValue::String(p.name().into())));
