@@ -95,6 +95,8 @@ COVERED = [
 NOT_RUN = {
     "docs/msg-codegen.md": "reproduces an evaluation in a crate outside the repository, "
                            "which fetches crates from crates.io",
+    "docs/scaling.md": "its benchmark flies 1,000 UAVs for minutes; the scenario "
+                       "generator and the runner it times have their own tests",
 }
 
 

@@ -102,7 +102,7 @@ impl GridSpec {
             let turn = (i / columns + i % columns) % 9;
             let start = PI / 2.0 + turn as f64 * 40f64.to_radians();
             // Counter-clockwise, or clockwise for every other UAV.
-            let sense = if i % 2 == 0 { 1.0 } else { -1.0 };
+            let sense = if i.is_multiple_of(2) { 1.0 } else { -1.0 };
             let r = s;
             [0.0, 1.0, 2.0].map(|k| {
                 let a = start + sense * k * 2.0 * PI / 3.0;
@@ -221,7 +221,11 @@ mod tests {
             for (i, p) in s.paths.iter().enumerate() {
                 // The path of the neighbour in the same row comes within a sample
                 // spacing: the two cross.
-                let j = if i % columns == 0 { i + 1 } else { i - 1 };
+                let j = if i.is_multiple_of(columns) {
+                    i + 1
+                } else {
+                    i - 1
+                };
                 let q = &s.paths[j];
                 let crosses = p.points().iter().any(|x| q.distance(x) < 2.0);
                 assert!(
