@@ -15,7 +15,8 @@
 #   also after `bash tests/netns.sh`): `hcas <sub> --help` for every subcommand shown,
 #   then the command itself, shortened: `--steps` 20 (launch, simulate, plot), `--tests 1
 #   --steps 50` (experiment, compare), bags and plots written to a temporary folder,
-#   `bags/killed.mcap` standing for a killed recording (the sample bag cut short);
+#   `bags/killed.mcap` standing for a killed recording (the sample bag cut short) and
+#   `bags/killed.recovered.mcap` for what `hcas bag recover` makes of it;
 # - a node binary (`target/release/<node> --ros-args …`): started for 5 s; it must still
 #   be running (waiting for the other nodes) when stopped;
 # - the fuzz command (`cargo run --release -p hcas_fuzz -- …`): its binary
@@ -156,6 +157,8 @@ with open(sample, "rb") as src, open(killed, "wb") as dst:
 def bag_path(arg, where):
     if arg == "bags/killed.mcap":
         return str(killed)
+    if arg == "bags/killed.recovered.mcap":  # what `hcas bag recover bags/killed.mcap` writes
+        return str(tmp / "killed.recovered.mcap")
     if not (ROOT / arg).exists():
         failures.append(f"{where}: {arg} does not exist")
     return arg
@@ -169,7 +172,7 @@ def short_hcas(args, where):
     if "--" in rest:
         i = rest.index("--")
         rest, ros = rest[:i], rest[i:]
-    if sub not in ("launch", "simulate", "experiment", "compare", "plot", "report", "replay"):
+    if sub not in ("launch", "simulate", "experiment", "compare", "plot", "report", "replay", "bag"):
         failures.append(f"{where}: unknown hcas subcommand {sub!r}")
         return None
     helps.add(sub)
