@@ -198,7 +198,9 @@ fn hcas(args: &[&str]) -> (bool, String) {
 }
 
 #[test]
-fn zero_steps_zero_tests_and_seed_overflow_are_named_errors() {
+fn zero_steps_zero_tests_seed_overflow_and_oversized_launches_are_named_errors() {
+    let big = repo("params/scenarios/scale-1000.yaml");
+    let big = big.to_str().unwrap();
     for (args, needle) in [
         (&["simulate", "--steps", "0"][..], "--steps <STEPS>"),
         (&["experiment", "--tests", "0"][..], "--tests <TESTS>"),
@@ -207,6 +209,10 @@ fn zero_steps_zero_tests_and_seed_overflow_are_named_errors() {
         (
             &["launch", "--steps", "0", "--no-bag"][..],
             "--steps <STEPS>",
+        ),
+        (
+            &["launch", "--scenario", big, "--no-bag"][..],
+            "`hcas launch` starts at most 100 over DDS",
         ),
     ] {
         let (ok, err) = hcas(args);

@@ -47,8 +47,9 @@ fn launch_in_private_namespace_if_needed(a: &LaunchArgs) -> Result<()> {
 }
 
 pub fn launch(a: LaunchArgs) -> Result<()> {
-    launch_in_private_namespace_if_needed(&a)?;
+    // The files are checked before anything starts (here, and again in the namespace).
     let files = a.common.files()?;
+    launch_in_private_namespace_if_needed(&a)?;
     let uavs = ScenarioFile::load(&files.scenario)?.uavs.len();
     if uavs > MAX_LAUNCH_UAVS {
         bail!(
