@@ -81,7 +81,7 @@ pub struct GridArgs {
     /// Number of UAVs.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_UAVS as u64))]
     pub uavs: u64,
-    /// Distance between neighbouring cells [m].
+    /// Distance between neighbouring cells, in metres.
     #[arg(long, default_value_t = 300.0, value_parser = parse_spacing)]
     pub spacing_m: f64,
     /// Buildings on the paths [default: one per UAV].
@@ -95,7 +95,7 @@ pub struct GridArgs {
     pub steps: u64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The scenario's name [default: scale-<N>].
+    /// The scenario's name [default: `scale-N`, N the fleet size].
     #[arg(long)]
     pub name: Option<String>,
     /// Where to write the scenario YAML.
@@ -298,7 +298,8 @@ pub enum BagCommand {
     Recover {
         /// The bag to read.
         bag: PathBuf,
-        /// The bag to write (must not exist) [default: `<bag>.recovered.mcap` beside it].
+        /// The bag to write, which must not exist (default: `<bag>.recovered.mcap` beside
+        /// the bag read).
         #[arg(short, long, value_name = "OUT.mcap")]
         output: Option<PathBuf>,
     },
