@@ -215,7 +215,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
     /// Only these topics (`/clock` is replayed too).
-    #[arg(long, num_args = 1.., value_name = "TOPIC", conflicts_with = "no_bag")]
+    #[arg(long, num_args = 1.., value_name = "TOPIC")]
     pub topics: Vec<String>,
     /// Rename a topic, `FROM:=TO` (fully qualified names).
     #[arg(long, value_name = "FROM:=TO")]
@@ -403,4 +403,17 @@ pub fn progress_bar(total: u64, label: &str) -> ProgressBar {
     bar.set_prefix(label.to_string());
     bar.enable_steady_tick(Duration::from_millis(200));
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    /// clap's own consistency checks of every subcommand (argument ids named in
+    /// `conflicts_with`, duplicate flags…), which otherwise fire only when a debug
+    /// build parses that subcommand.
+    #[test]
+    fn the_command_line_is_consistent() {
+        super::Cli::command().debug_assert();
+    }
 }
