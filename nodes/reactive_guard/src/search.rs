@@ -215,6 +215,15 @@ mod tests {
         )
     }
 
+    /// The conflicts of a step whose one Ω_i conflict is building 1, closest in 1 s.
+    fn building_1_in_inner() -> ConflictStatus {
+        ConflictStatus {
+            inner: true,
+            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
+            ..Default::default()
+        }
+    }
+
     fn conflict(id: u32, kind: ObjectKind, region: Region, t: f64) -> Conflict {
         Conflict {
             object_id: id,
@@ -239,11 +248,7 @@ mod tests {
         );
         let own = UavState::new(0.0, 0.0, 0.0);
         let detections = [building(1, 50.0, 0.0, 5.0)];
-        let status = ConflictStatus {
-            inner: true,
-            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
-            ..Default::default()
-        };
+        let status = building_1_in_inner();
         let alone = react(&own, Some(0.3), &status, &detections);
         let mut far = Vec::new();
         for b in 0..24 {
@@ -335,11 +340,7 @@ mod tests {
         // it is sensed, so the manoeuvre still may not turn into it.
         let own = UavState::new(0.0, 0.0, 0.0);
         let detections = [building(1, 50.0, 0.0, 5.0), building(2, 45.0, -40.0, 10.0)];
-        let status = ConflictStatus {
-            inner: true,
-            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
-            ..Default::default()
-        };
+        let status = building_1_in_inner();
         let c = react(&own, None, &status, &detections);
         assert!(c.heading_rate_rad_s > 0.0, "{}", c.heading_rate_rad_s);
         // Its plan stays well clear of the second building, and is what
@@ -359,11 +360,7 @@ mod tests {
         // it was, and its plan still keeps clear of R_s.
         let own = UavState::new(0.0, 0.0, 0.0);
         let detections = [building(1, 60.0, 0.0, 5.0)];
-        let status = ConflictStatus {
-            inner: true,
-            conflicts: vec![conflict(1, ObjectKind::Static, Region::Inner, 1.0)],
-            ..Default::default()
-        };
+        let status = building_1_in_inner();
         let run = |previous| react(&own, previous, &status, &detections);
         let preferred = law(
             &own,
