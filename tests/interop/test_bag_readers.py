@@ -38,6 +38,20 @@ def by_key(expected):
     return {(m["topic"], m["log_time_ns"]): m for m in expected["messages"]}
 
 
+def typestore_of(bag):
+    """A rosbags typestore with the types of `bag`'s own ros2msg schemas, as a tool
+    without hcas_msgs installed would get them."""
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+    typestore = get_typestore(Stores.EMPTY)
+    types = {}
+    with open(bag, "rb") as f:
+        for schema in make_reader(f).get_summary().schemas.values():
+            types.update(get_types_from_msg(schema.data.decode(), schema.name))
+    typestore.register(types)
+    return typestore
+
+
 def test_mcap_ros2_support_decodes_every_message(fixture_bag):
     bag, expected = fixture_bag
     want = by_key(expected)
@@ -83,17 +97,9 @@ def test_mcap_ros2_support_decodes_every_message(fixture_bag):
 
 def test_rosbags_anyreader_decodes_every_message(fixture_bag):
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
     bag, expected = fixture_bag
-    # The types come from the bag's own ros2msg schemas, as a tool without hcas_msgs
-    # installed would get them.
-    typestore = get_typestore(Stores.EMPTY)
-    types = {}
-    with open(bag, "rb") as f:
-        for schema in make_reader(f).get_summary().schemas.values():
-            types.update(get_types_from_msg(schema.data.decode(), schema.name))
-    typestore.register(types)
+    typestore = typestore_of(bag)
 
     want = by_key(expected)
     problems, last = [], -1
@@ -172,7 +178,6 @@ def test_sample_bag_decodes_fully_and_both_readers_agree():
     schemas); the two readers give the same values for every message; and /uav<i>/state
     holds steps 0..=steps (the hcas_run record's), each once or as identical resends."""
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
     assert SAMPLE.exists(), f"{SAMPLE} is missing (see docs: the sample bag)"
     assert SAMPLE.stat().st_size < 2 * 1024 * 1024
@@ -184,14 +189,8 @@ def test_sample_bag_decodes_fully_and_both_readers_agree():
         run = {m.name: dict(m.metadata) for m in reader.iter_metadata()}["hcas_run"]
         for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
             via_mcap.setdefault(channel.topic, []).append((message.log_time, plain(decoded)))
-        schemas = [s.data.decode() for s in summary.schemas.values()]
-        names = [s.name for s in summary.schemas.values()]
         assert summary.statistics.message_count == sum(len(v) for v in via_mcap.values())
-    typestore = get_typestore(Stores.EMPTY)
-    types = {}
-    for text, name in zip(schemas, names):
-        types.update(get_types_from_msg(text, name))
-    typestore.register(types)
+    typestore = typestore_of(SAMPLE)
     via_rosbags = {}
     with AnyReader([SAMPLE], default_typestore=typestore) as reader:
         for connection, timestamp, raw in reader.messages():
@@ -237,7 +236,6 @@ def test_a_killed_recording_recovered_by_hcas_reads_in_mcap_and_rosbags(tmp_path
     statistics, chunk indexes) that mcap and rosbags read whole, holding exactly the
     sample's messages of the complete chunks (same topics, times and bytes)."""
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
     data = SAMPLE.read_bytes()
     cut = tmp_path / "killed.mcap"
@@ -259,16 +257,10 @@ def test_a_killed_recording_recovered_by_hcas_reads_in_mcap_and_rosbags(tmp_path
         for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
             got[(channel.topic, message.log_time)] = message.data
         assert summary.statistics.message_count == len(got)
-        schemas = [(s.data.decode(), s.name) for s in summary.schemas.values()]
     assert 0 < len(got) < len(original)
     assert all(original.get(k) == v for k, v in got.items()), "the sample's own messages"
 
-    typestore = get_typestore(Stores.EMPTY)
-    types = {}
-    for text, name in schemas:
-        types.update(get_types_from_msg(text, name))
-    typestore.register(types)
-    with AnyReader([fixed], default_typestore=typestore) as reader:
+    with AnyReader([fixed], default_typestore=typestore_of(fixed)) as reader:
         count = 0
         for connection, _, raw in reader.messages():
             reader.deserialize(raw, connection.msgtype)
