@@ -154,13 +154,24 @@ def run_launch(ros, domain_id, tmp_path, args, timeout_s, reset):
 
 def step_key(msg):
     """Which step (and UAV) a message is of: the key recorded and received messages
-    are matched on."""
+    are matched on. A reference path, published every step and recorded once per
+    revision, is matched on its revision."""
+    if hasattr(msg, "revision"):
+        return (msg.uav_id, "revision", msg.revision)
     if hasattr(msg, "step"):
         return (getattr(msg, "uav_id", None), msg.step)
     if hasattr(msg, "clock"):
         return (msg.clock.sec, msg.clock.nanosec)
     stamp = msg.markers[0].header.stamp  # /viz: every marker carries the step's stamp
     return (stamp.sec, stamp.nanosec)
+
+
+def unstamped(fields):
+    """A reference path without its step and stamp (recorded at its revision's first
+    step, received every step); any other message unchanged."""
+    if "revision" not in fields:
+        return fields
+    return {k: v for k, v in fields.items() if k not in ("step", "header")}
 
 
 def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
@@ -180,7 +191,8 @@ def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
                 got.clear()
             shutil.rmtree(tmp_path / "bags", ignore_errors=True)
 
-        run_launch(ros, domain, tmp_path, ["--steps", str(steps), "--bag-dir", str(tmp_path / "bags")], 600, reset)
+        # `-a`: /viz too.
+        run_launch(ros, domain, tmp_path, ["--steps", str(steps), "--bag-dir", str(tmp_path / "bags"), "-a"], 600, reset)
     finally:
         ros.close()
 
@@ -207,7 +219,7 @@ def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
             candidates = recorded[topic].get(step_key(msg), [])
             if not candidates:
                 problems.append(f"{topic} {step_key(msg)}: received but not in the bag")
-            elif all(differences(plain(msg), c, topic) for c in candidates):
+            elif all(differences(unstamped(plain(msg)), unstamped(c), topic) for c in candidates):
                 problems += differences(plain(msg), candidates[0], f"{topic} {step_key(msg)}")[:5]
             if topic.endswith("/cmd") and not abs(msg.heading_rate) <= MAX_HEADING_RATE + 1e-12:
                 problems.append(f"{topic} step {msg.step}: |u| = {abs(msg.heading_rate)} > {MAX_HEADING_RATE}")

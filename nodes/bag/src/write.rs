@@ -106,6 +106,22 @@ impl Default for BagOptions {
     }
 }
 
+impl BagOptions {
+    /// The options of a live recorder (`hcas launch`): 4 MiB chunks, which the
+    /// one-second flush closes sooner at a lockstep launch's data rate (about 1 MB/s
+    /// uncompressed for the paper scenario), and zstd level 6. The recorder compresses
+    /// on a thread of its own, off the run's path, with time to spare at that rate;
+    /// the paper scenario's bag is about 7 % smaller than with
+    /// [`BagOptions::default`] (docs/bags.md).
+    pub fn live_recorder() -> Self {
+        Self {
+            chunk_size_bytes: 4 * 1024 * 1024,
+            zstd_level: 6,
+            ..Self::default()
+        }
+    }
+}
+
 /// What a finished bag holds.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BagSummary {

@@ -7,6 +7,7 @@ use std::time::Duration;
 use clap::{Args, Parser, Subcommand};
 use hcas_core::scenario::{SensingMode, MAX_OBSTACLES, MAX_STEPS, MAX_UAVS};
 use hcas_experiment::grid::SPACING_RANGE_M;
+use hcas_ros_nodes::topic_filter::{TopicFilter, TopicFilterError};
 use hcas_stack::Policy;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -188,9 +189,13 @@ pub struct BagArgs {
     pub no_bag: bool,
 }
 
-/// What a launch records, with `ros2 bag record`'s option names.
+/// What a run records, with `ros2 bag record`'s option names. By default every
+/// topic but `/viz` (a picture drawn from the other topics).
 #[derive(Args)]
 pub struct RecordArgs {
+    /// Record every topic, `/viz` included.
+    #[arg(short = 'a', long, conflicts_with_all = ["no_bag", "topics", "regex"])]
+    pub all: bool,
     /// Record only these topics (with `--regex`, these and the matching ones).
     #[arg(long, num_args = 1.., value_name = "TOPIC", conflicts_with = "no_bag")]
     pub topics: Vec<String>,
@@ -198,13 +203,32 @@ pub struct RecordArgs {
     #[arg(short = 'e', long, value_name = "REGEX", conflicts_with = "no_bag")]
     pub regex: Option<String>,
     /// Leave out the topics whose whole name matches this regular expression
-    /// (e.g. `-x /viz`: it can be drawn again from the other topics).
+    /// (e.g. `-a -x '/uav[0-9]+/cmd/.*'`).
     #[arg(short = 'x', long, value_name = "REGEX", conflicts_with = "no_bag")]
     pub exclude_regex: Option<String>,
     /// Chunk compression: none, zstd_fast or zstd_small [default: zstd at its default
     /// level].
     #[arg(long, value_name = "PRESET", value_parser = hcas_bag::StoragePreset::parse, conflicts_with = "no_bag")]
     pub storage_preset_profile: Option<hcas_bag::StoragePreset>,
+}
+
+impl RecordArgs {
+    /// The topic selection.
+    pub fn filter(&self) -> Result<TopicFilter, TopicFilterError> {
+        Ok(TopicFilter::new(
+            self.topics.clone(),
+            self.regex.as_deref(),
+            self.exclude_regex.as_deref(),
+        )?
+        .with_all(self.all))
+    }
+
+    /// The bag's options: `default`, with the compression of
+    /// `--storage-preset-profile` if given.
+    pub fn options(&self, default: hcas_bag::BagOptions) -> hcas_bag::BagOptions {
+        self.storage_preset_profile
+            .map_or(default, |p| p.apply(default))
+    }
 }
 
 #[derive(Args)]
@@ -267,6 +291,8 @@ pub struct SimulateArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub bag: BagArgs,
+    #[command(flatten)]
+    pub record: RecordArgs,
 }
 
 #[derive(Args)]

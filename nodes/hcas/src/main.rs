@@ -27,6 +27,7 @@ fn main() -> Result<ExitCode> {
         })?;
         return Ok(hcas_ros_nodes::node_main(kind, args));
     }
+    restore_sigpipe();
     // The recorder and replay nodes run in this process: the nodes' terminal logging
     // (RustDDS's discovery chatter held back, its known harmless errors dropped).
     hcas_ros::logging::init(hcas_ros::logging::Level::Info);
@@ -44,4 +45,16 @@ fn main() -> Result<ExitCode> {
         Command::Bench(BenchCommand::Scale(a)) => commands::bench::scale(a)?,
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A command whose output is piped into a reader that stops early (`hcas bag info B |
+/// head`) ends as other Unix tools do, by SIGPIPE, instead of panicking in `println!`
+/// (Rust ignores SIGPIPE, so a write to the closed pipe fails). Not for `hcas node`:
+/// a node keeps running if the reader of its output goes away.
+fn restore_sigpipe() {
+    // SAFETY: called once at the start of main, before any thread is spawned; setting
+    // a signal's disposition to its default has no other effect on the process.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
 }

@@ -12,21 +12,28 @@ use hcas_experiment::run::{RunObserver, StepRecord};
 use hcas_msgs::msg;
 use hcas_msgs::RosMessage;
 use hcas_ros_nodes::recorder::{fleet_topics, RecordTopic};
+use hcas_ros_nodes::topic_filter::TopicFilter;
 use hcas_ros_nodes::topics;
 use hcas_ros_nodes::viz::{fleet_markers, reference_marker, UavView};
 use hcas_stack::convert;
 use hcas_stack::sim::UavObservation;
 use hcas_stack::FleetParams;
 
-/// Writes what the DDS nodes would publish during an in-process run into a bag: the
-/// same topics, schemas, QoS metadata and CDR bytes, log and publish time k·T.
+/// Writes what the DDS nodes would publish during an in-process run into a bag, as
+/// `hcas launch`'s recorder records it: the same topics (those `filter` keeps),
+/// schemas, QoS metadata and CDR bytes, log and publish time k·T, `reference_path`
+/// once per revision.
 pub struct SimBagRecorder {
     bag: Option<BagWriter>,
+    /// The recorded topics.
     topics: BTreeMap<String, RecordTopic>,
+    /// Per UAV: the revision of the last `reference_path` written.
+    written_revisions: Vec<Option<u32>>,
     period_s: f64,
     speed_m_s: f64,
     regions: RegionParams,
-    /// Per UAV: the cmd applied at k−1 and the newest reference path (for `/viz`).
+    /// Per UAV: the cmd applied at k−1, the reference path `/viz` drew last and a new
+    /// revision it has not drawn yet.
     applied: Vec<Option<msg::HeadingRateCommand>>,
     references: Vec<Option<msg::ReferencePath>>,
     pending_references: Vec<Option<msg::ReferencePath>>,
@@ -35,15 +42,23 @@ pub struct SimBagRecorder {
 
 impl SimBagRecorder {
     /// Creates `<dir>/<scenario>-<seed>-<UTC>.mcap` and writes the run info.
-    pub fn create(dir: &Path, info: &RunInfo, params: &FleetParams) -> Result<Self> {
-        let mut bag = BagWriter::create_in(dir, &info.scenario, info.seed, BagOptions::default())?;
-        bag.write_run_info(info)?;
+    pub fn create(
+        dir: &Path,
+        info: &RunInfo,
+        params: &FleetParams,
+        filter: &TopicFilter,
+        options: BagOptions,
+    ) -> Result<Self> {
         // `/diagnostics` says what DDS nodes rejected; in process nothing crosses a
         // boundary.
-        let list: Vec<RecordTopic> = fleet_topics(&info.uav_ids)
-            .into_iter()
-            .filter(|t| t.per_step)
-            .collect();
+        let list = filter.select(
+            fleet_topics(&info.uav_ids)
+                .into_iter()
+                .filter(|t| t.per_step)
+                .collect(),
+        )?;
+        let mut bag = BagWriter::create_in(dir, &info.scenario, info.seed, options)?;
+        bag.write_run_info(info)?;
         for t in &list {
             let def = hcas_bag::known_type(t.type_name)
                 .ok_or_else(|| anyhow!("no schema for {}", t.type_name))?
@@ -54,6 +69,7 @@ impl SimBagRecorder {
         Ok(Self {
             bag: Some(bag),
             topics: list.into_iter().map(|t| (t.topic.clone(), t)).collect(),
+            written_revisions: vec![None; n],
             period_s: params.sim.vehicle.period_s,
             speed_m_s: params.sim.vehicle.speed_m_s,
             regions: params.sim.regions,
@@ -68,13 +84,11 @@ impl SimBagRecorder {
         if self.error.is_some() {
             return;
         }
+        let Some(qos) = self.topics.get(topic).map(|t| t.offered) else {
+            return;
+        };
         let t = (step as f64 * self.period_s * 1e9).round() as u64;
         let Some(bag) = self.bag.as_mut() else { return };
-        let qos = self
-            .topics
-            .get(topic)
-            .map(|t| t.offered)
-            .unwrap_or_default();
         if let Err(e) = bag
             .write(topic, &qos, t, t, m)
             .and_then(|_| bag.flush_if_due())
@@ -112,26 +126,9 @@ impl SimBagRecorder {
         }
     }
 
-    /// Finishes the file (or returns the first error of the run).
-    pub fn finish(mut self) -> Result<BagSummary> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
-        }
-        let bag = self
-            .bag
-            .take()
-            .ok_or_else(|| anyhow!("the bag was already finished"))?;
-        Ok(bag.finish()?)
-    }
-}
-
-impl RunObserver for SimBagRecorder {
-    fn on_step(&mut self, r: &StepRecord) {
-        let (k, t) = (r.step, self.period_s);
-        let obs: Vec<UavObservation> = r.uavs.iter().map(|u| u.observation.clone()).collect();
-        self.sim_outputs(k, r.truth, &obs);
-        // `/viz` as sensing_sim draws it at k: the cmds of k−1, the references it has.
-        let header = convert::header(k, t);
+    /// `/viz` as sensing_sim draws it at k: the cmds of k−1, the references it has.
+    fn viz(&mut self, r: &StepRecord) {
+        let header = convert::header(r.step, self.period_s);
         let views: Vec<UavView> = r
             .uavs
             .iter()
@@ -155,18 +152,47 @@ impl RunObserver for SimBagRecorder {
                 }
             }
         }
-        self.put(topics::VIZ, k, &array);
+        self.put(topics::VIZ, r.step, &array);
+    }
+
+    /// Finishes the file (or returns the first error of the run).
+    pub fn finish(mut self) -> Result<BagSummary> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        let bag = self
+            .bag
+            .take()
+            .ok_or_else(|| anyhow!("the bag was already finished"))?;
+        Ok(bag.finish()?)
+    }
+}
+
+impl RunObserver for SimBagRecorder {
+    fn on_step(&mut self, r: &StepRecord) {
+        let (k, t) = (r.step, self.period_s);
+        let obs: Vec<UavObservation> = r.uavs.iter().map(|u| u.observation.clone()).collect();
+        self.sim_outputs(k, r.truth, &obs);
+        if self.topics.contains_key(topics::VIZ) {
+            self.viz(r);
+        }
         for (i, u) in r.uavs.iter().enumerate() {
             let o = u.outputs;
-            let rp = convert::reference_path_msg(
-                u.id,
-                k,
-                t,
-                o.reference_revision,
-                o.replanned,
-                u.reference,
-            );
-            self.put(&uav_topic(u.id, topics::REFERENCE_PATH), k, &rp);
+            // Once per revision, as `hcas launch`'s recorder writes it (and `/viz`
+            // draws a path once per revision too).
+            if self.written_revisions[i] != Some(o.reference_revision) {
+                let rp = convert::reference_path_msg(
+                    u.id,
+                    k,
+                    t,
+                    o.reference_revision,
+                    o.replanned,
+                    u.reference,
+                );
+                self.put(&uav_topic(u.id, topics::REFERENCE_PATH), k, &rp);
+                self.written_revisions[i] = Some(rp.revision);
+                self.pending_references[i] = Some(rp);
+            }
             self.put(
                 &uav_topic(u.id, topics::CMD_TRACK),
                 k,
@@ -192,7 +218,6 @@ impl RunObserver for SimBagRecorder {
             let cmd = convert::command_msg(u.id, k, t, &o.decision.command);
             self.put(&uav_topic(u.id, topics::CMD), k, &cmd);
             self.applied[i] = Some(cmd);
-            self.pending_references[i] = Some(rp);
         }
     }
 

@@ -35,15 +35,24 @@ fn text(o: &Output) -> (String, String) {
 
 /// Runs `hcas simulate` into `dir`, returning its metrics table and the bag.
 fn simulate(dir: &Path, scenario: &str, steps: u64) -> (String, PathBuf) {
-    let o = hcas(&[
+    simulate_with(dir, scenario, steps, &[])
+}
+
+/// [`simulate`] with more options.
+fn simulate_with(dir: &Path, scenario: &str, steps: u64, extra: &[&str]) -> (String, PathBuf) {
+    let steps = steps.to_string();
+    let scenario = repo(scenario);
+    let mut args = vec![
         "simulate",
         "--scenario",
-        repo(scenario).to_str().unwrap(),
+        scenario.to_str().unwrap(),
         "--steps",
-        &steps.to_string(),
+        &steps,
         "--bag-dir",
         dir.to_str().unwrap(),
-    ]);
+    ];
+    args.extend(extra);
+    let o = hcas(&args);
     let (out, err) = text(&o);
     assert!(o.status.success(), "simulate failed:\n{out}\n{err}");
     let start = out.find("\n\n").expect("header line") + 2;
@@ -57,6 +66,33 @@ fn simulate(dir: &Path, scenario: &str, steps: u64) -> (String, PathBuf) {
     assert_eq!(bags.len(), 1, "{bags:?}");
     assert!(out.contains(&bags[0].display().to_string()), "{out}");
     (table, bags[0].clone())
+}
+
+/// The layers `replay --node` checks.
+const LAYERS: [&str; 5] = [
+    "path_planner",
+    "conflict_detector",
+    "dmpc_controller",
+    "reactive_guard",
+    "arbiter",
+];
+
+/// `hcas replay --node N --uav U ARGS… BAG` for each node: every one of `steps` steps
+/// replayed with no difference.
+fn assert_replays_unchanged(nodes: &[&str], uav: u32, args: &[&str], bag: &str, steps: u64) {
+    let uav = uav.to_string();
+    for node in nodes {
+        let mut all = vec!["replay", "--node", node, "--uav", &uav];
+        all.extend(args);
+        all.push(bag);
+        let o = hcas(&all);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{node}: {out}\n{err}");
+        assert!(
+            out.contains(&format!("{steps} steps replayed, no difference")),
+            "{node}: {out}"
+        );
+    }
 }
 
 #[test]
@@ -85,22 +121,49 @@ fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
         "svg"
     );
 
-    // The bag holds every topic the DDS nodes publish, one message per step.
+    // The bag holds every topic the DDS nodes publish but /viz, one message per step;
+    // reference_path once per revision.
     let b = hcas_bag::Bag::open(&bag).unwrap();
     for t in [
         "/clock",
         "/world/truth",
-        "/viz",
         "/fleet/intent",
         "/uav1/state",
         "/uav5/cmd",
         "/uav3/conflicts",
+        "/uav4/reference_path",
     ] {
         assert!(b.channel(t).is_some(), "no {t}");
     }
+    assert!(b.channel("/viz").is_none(), "/viz is left out by default");
     assert_eq!(b.channel("/uav1/state").unwrap().message_count, 61);
     assert_eq!(b.channel("/uav1/cmd").unwrap().message_count, 60);
     assert_eq!(b.channel("/fleet/intent").unwrap().message_count, 300);
+    for id in 1..=5 {
+        let paths = b
+            .decode::<hcas_msgs::msg::ReferencePath>(&format!("/uav{id}/reference_path"))
+            .unwrap();
+        let revisions: Vec<(u64, u32)> =
+            paths.iter().map(|p| (p.msg.step, p.msg.revision)).collect();
+        assert_eq!(
+            revisions[0],
+            (0, 0),
+            "UAV {id}: the original path at step 0"
+        );
+        assert!(
+            revisions
+                .windows(2)
+                .all(|w| w[0].1 < w[1].1 && w[0].0 < w[1].0),
+            "UAV {id}: one message per revision, in order: {revisions:?}"
+        );
+    }
+
+    // `-a` records /viz too, one picture per step; the metrics are the same.
+    let all_dir = tmp("report-all");
+    let (all_table, all_bag) = simulate_with(&all_dir, "params/scenarios/paper.yaml", 60, &["-a"]);
+    assert_eq!(all_table, table);
+    let b = hcas_bag::Bag::open(&all_bag).unwrap();
+    assert_eq!(b.channel("/viz").unwrap().message_count, 60);
     let states = b.decode::<hcas_msgs::msg::UavState>("/uav2/state").unwrap();
     for (k, s) in states.iter().enumerate() {
         assert_eq!(s.msg.step, k as u64);
@@ -110,27 +173,42 @@ fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
 }
 
 #[test]
+fn paths_recorded_once_per_revision_replay_as_published_every_step() {
+    // UAV 3 of the paper scenario replans at steps 2 and 91.
+    let dir = tmp("on-change");
+    let steps = 120;
+    let (_, bag) = simulate(&dir, "params/scenarios/paper.yaml", steps);
+    let b = hcas_bag::Bag::open(&bag).unwrap();
+    let paths = b
+        .decode::<hcas_msgs::msg::ReferencePath>("/uav3/reference_path")
+        .unwrap();
+    let revisions: Vec<(u64, u32)> = paths.iter().map(|p| (p.msg.step, p.msg.revision)).collect();
+    assert_eq!(revisions, [(0, 0), (2, 1), (91, 2)]);
+    assert_replays_unchanged(&LAYERS[..3], 3, &[], bag.to_str().unwrap(), steps);
+}
+
+#[test]
+fn a_bag_of_the_older_format_replays_and_reports() {
+    // The committed sample records reference_path every step, /viz, and the reactive
+    // layer's idle roll-out.
+    let sample = repo("bags/paper-sample.mcap");
+    let sample = sample.to_str().unwrap();
+    let b = hcas_bag::Bag::open(sample).unwrap();
+    assert_eq!(b.channel("/uav2/reference_path").unwrap().message_count, 51);
+    assert_replays_unchanged(&LAYERS, 2, &[], sample, 51);
+    let o = hcas(&["report", sample]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(out.contains("50 steps"), "{out}");
+}
+
+#[test]
 fn replay_node_finds_no_difference_unchanged_and_the_first_one_changed() {
     let dir = tmp("replay-node");
     let (_, bag) = simulate(&dir, HEAD_ON, 250);
     let b = bag.to_str().unwrap();
     let sc = repo(HEAD_ON);
-    let sc = sc.to_str().unwrap();
-    for node in [
-        "path_planner",
-        "conflict_detector",
-        "dmpc_controller",
-        "reactive_guard",
-        "arbiter",
-    ] {
-        let o = hcas(&["replay", "--node", node, "--uav", "1", "--scenario", sc, b]);
-        let (out, err) = text(&o);
-        assert!(o.status.success(), "{node}: {out}\n{err}");
-        assert!(
-            out.contains("250 steps replayed, no difference"),
-            "{node}: {out}"
-        );
-    }
+    assert_replays_unchanged(&LAYERS, 1, &["--scenario", sc.to_str().unwrap()], b, 250);
     // A changed layer: a shorter warning time flags conflicts later.
     let o = hcas(&[
         "replay",
@@ -180,7 +258,8 @@ fn replay_node_finds_no_difference_unchanged_and_the_first_one_changed() {
 #[test]
 fn bad_bags_are_clear_errors_naming_the_file() {
     let dir = tmp("bad");
-    let (_, bag) = simulate(&dir, HEAD_ON, 20);
+    // Enough steps for several chunks (the cut leaves complete ones).
+    let (_, bag) = simulate(&dir, HEAD_ON, 300);
     let bytes = std::fs::read(&bag).unwrap();
     let check = |path: &Path, want: &str, extra: &[&str]| {
         let mut args = vec!["report", path.to_str().unwrap()];
@@ -268,7 +347,8 @@ fn info_count(info: &str, topic: &str) -> Option<u64> {
 #[test]
 fn bag_info_counts_every_step_and_recover_writes_a_finished_bag_of_the_complete_chunks() {
     let dir = tmp("recover");
-    let steps = 30;
+    // Enough steps for several chunks (the cut leaves complete ones).
+    let steps = 300;
     let (_, bag) = simulate(&dir, HEAD_ON, steps);
     let o = hcas(&["bag", "info", bag.to_str().unwrap()]);
     let (info, err) = text(&o);

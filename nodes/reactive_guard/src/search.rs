@@ -16,9 +16,11 @@ use crate::threats::{everything, threats};
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReactiveCommand {
     pub heading_rate_rad_s: f64,
-    /// Own states at k+1, … of the chosen manoeuvre over the lookahead.
+    /// Own states at k+1, … of the chosen manoeuvre over the lookahead (empty when
+    /// not `valid`).
     pub predicted: Vec<UavState>,
-    /// Its inputs [rad/s]; `controls[0]` is `heading_rate_rad_s`.
+    /// Its inputs [rad/s]; `controls[0]` is `heading_rate_rad_s` (empty when not
+    /// `valid`).
     pub controls: Vec<f64>,
     pub valid: bool,
     /// The threat the law was applied to.
@@ -101,10 +103,12 @@ pub fn command(
         vehicle.period_s,
     );
     let Some(primary) = inner.first() else {
+        // Nothing in Ω_i: no manoeuvre to propose (as the middle layer's idle answer,
+        // an empty plan; every step of a run would otherwise carry a straight roll-out).
         return ReactiveCommand {
             heading_rate_rad_s: 0.0,
-            predicted: vehicle.rollout(own, &vec![0.0; steps]),
-            controls: vec![0.0; steps],
+            predicted: Vec::new(),
+            controls: Vec::new(),
             valid: false,
             primary: None,
         };
@@ -306,6 +310,7 @@ mod tests {
             &[],
         );
         assert!(!c.valid && c.heading_rate_rad_s == 0.0 && c.primary.is_none());
+        assert!(c.predicted.is_empty() && c.controls.is_empty(), "{c:?}");
     }
 
     #[test]
@@ -592,6 +597,6 @@ mod tests {
             &[building(1, 65.0, 0.0, 2.0)],
         );
         assert!(!c.valid);
-        assert_eq!(c.predicted.len(), 30);
+        assert!(c.predicted.is_empty() && c.controls.is_empty(), "{c:?}");
     }
 }

@@ -66,6 +66,24 @@ pub trait Stamped {
     fn check(&self) -> Result<(), ConvertError> {
         Ok(())
     }
+    /// Published every step but recorded once per change (`reference_path`): the
+    /// recorders write a message only when its [`Stamped::revision`] differs from the
+    /// last one written from the same publisher, and replays repeat each recorded
+    /// message for the steps it stayed in force ([`Stamped::in_force_at`]).
+    const RECORDED_ON_CHANGE: bool = false;
+    /// What identifies the content of a [`Stamped::RECORDED_ON_CHANGE`] message: two
+    /// messages with the same revision differ only in their step and stamp.
+    fn revision(&self) -> Option<u32> {
+        None
+    }
+    /// A [`Stamped::RECORDED_ON_CHANGE`] message as it was published at the later
+    /// `step` of a run of period `period_s`, while unchanged: step and stamp set.
+    fn in_force_at(&self, _step: u64, _period_s: f64) -> Option<Self>
+    where
+        Self: Sized,
+    {
+        None
+    }
 }
 
 macro_rules! stamped_by_header {
@@ -86,11 +104,35 @@ macro_rules! stamped_by_header {
 stamped_by_header!(
     hcas_msgs::msg::ObstacleArray => validate::obstacle_array,
     hcas_msgs::msg::UavState => validate::uav_state,
-    hcas_msgs::msg::ReferencePath => validate::reference_path,
     hcas_msgs::msg::HeadingRateCommand => validate::command,
     hcas_msgs::msg::ConflictStatus => validate::conflict_status,
     hcas_msgs::msg::Intent => validate::intent
 );
+
+impl Stamped for hcas_msgs::msg::ReferencePath {
+    fn stamp(&self) -> Option<&Time> {
+        Some(&self.header.stamp)
+    }
+    fn step_key(&self) -> Option<StepKey> {
+        Some(StepKey {
+            step: self.step,
+            uav_id: self.uav_id,
+        })
+    }
+    fn check(&self) -> Result<(), ConvertError> {
+        validate::reference_path(self)
+    }
+    const RECORDED_ON_CHANGE: bool = true;
+    fn revision(&self) -> Option<u32> {
+        Some(self.revision)
+    }
+    fn in_force_at(&self, step: u64, period_s: f64) -> Option<Self> {
+        let mut m = self.clone();
+        m.step = step;
+        m.header.stamp = hcas_stack::convert::step_time(step, period_s);
+        Some(m)
+    }
+}
 
 impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
     fn stamp(&self) -> Option<&Time> {
@@ -127,6 +169,8 @@ pub trait AnyMessage: Any + Debug + Send + Sync {
     fn check(&self) -> Result<(), ConvertError>;
     /// The message as JSON (field names as in the `.msg` file), for comparisons.
     fn to_json(&self) -> serde_json::Value;
+    /// See [`Stamped::in_force_at`].
+    fn in_force_at(&self, step: u64, period_s: f64) -> Option<Message>;
 }
 
 impl<M: RosMessage + Stamped> AnyMessage for M {
@@ -145,6 +189,21 @@ impl<M: RosMessage + Stamped> AnyMessage for M {
     fn to_json(&self) -> serde_json::Value {
         serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
     }
+    fn in_force_at(&self, step: u64, period_s: f64) -> Option<Message> {
+        Stamped::in_force_at(self, step, period_s).map(|m| Arc::new(m) as Message)
+    }
+}
+
+/// Whether the type named `type_name` is [`Stamped::RECORDED_ON_CHANGE`].
+pub fn recorded_on_change(type_name: &str) -> bool {
+    struct OnChange;
+    impl TypeVisitor for OnChange {
+        type Output = bool;
+        fn visit<M: RosMessage + Stamped>(self) -> bool {
+            M::RECORDED_ON_CHANGE
+        }
+    }
+    with_type(type_name, OnChange).unwrap_or(false)
 }
 
 /// A shared, type-erased message.

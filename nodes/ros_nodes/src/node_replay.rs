@@ -3,6 +3,12 @@
 //! (lockstep, every input checked as the live node checks it), each step's outputs
 //! compared with the recorded ones.
 //!
+//! A topic recorded once per change (`reference_path`,
+//! [`crate::messages::Stamped::RECORDED_ON_CHANGE`]) is given, and compared, at every
+//! step as the live node published it: the newest recorded message of that step or
+//! before, restamped ([`crate::messages::Stamped::in_force_at`]); a bag that recorded
+//! it every step reads the same.
+//!
 //! A step of the run that cannot be compared is skipped and named with its reason: an
 //! input of it not recorded (or recorded but rejected), or an output of it not
 //! recorded. The node then goes on with the next step, as a live node whose input
@@ -22,7 +28,7 @@ use crate::arbiter::ArbiterNode;
 use crate::conflict_detector::ConflictDetectorNode;
 use crate::dmpc_controller::DmpcControllerNode;
 use crate::host::{Inbox, Offer, Outputs, StepNode, Stepping};
-use crate::messages::{decode_cdr, Message};
+use crate::messages::{decode_cdr, recorded_on_change, Message};
 use crate::params::{
     ArbiterNodeParams, DetectorNodeParams, DmpcNodeParams, PlannerNodeParams, ReactiveNodeParams,
     UavCommon,
@@ -67,6 +73,7 @@ pub fn replay_node(kind: NodeKind, run: &RecordedRun<'_>) -> Result<NodeReplay> 
         wait_for_recorder: false,
     };
     let common = UavCommon::of_run(run.uav, run.fleet.clone(), &run.params, stepping);
+    let period_s = common.vehicle.period_s;
     let u = &run.params;
     match kind {
         NodeKind::SensingSim => {
@@ -76,18 +83,21 @@ pub fn replay_node(kind: NodeKind, run: &RecordedRun<'_>) -> Result<NodeReplay> 
             let path = run.path.clone().ok_or_else(|| {
                 anyhow!("path_planner needs the run's scenario (its reference path)")
             })?;
-            replay::<PathPlannerNode>(&PlannerNodeParams::of_run(common, path, u), run)
+            let params = PlannerNodeParams::of_run(common, path, u);
+            replay::<PathPlannerNode>(&params, run, period_s)
         }
         NodeKind::ConflictDetector => {
-            replay::<ConflictDetectorNode>(&DetectorNodeParams::of_run(common, u), run)
+            replay::<ConflictDetectorNode>(&DetectorNodeParams::of_run(common, u), run, period_s)
         }
         NodeKind::DmpcController => {
-            replay::<DmpcControllerNode>(&DmpcNodeParams::of_run(common, u), run)
+            replay::<DmpcControllerNode>(&DmpcNodeParams::of_run(common, u), run, period_s)
         }
         NodeKind::ReactiveGuard => {
-            replay::<ReactiveGuardNode>(&ReactiveNodeParams::of_run(common, u), run)
+            replay::<ReactiveGuardNode>(&ReactiveNodeParams::of_run(common, u), run, period_s)
         }
-        NodeKind::Arbiter => replay::<ArbiterNode>(&ArbiterNodeParams::of_run(common, u), run),
+        NodeKind::Arbiter => {
+            replay::<ArbiterNode>(&ArbiterNodeParams::of_run(common, u), run, period_s)
+        }
     }
 }
 
@@ -116,7 +126,51 @@ fn decode(bag_path: &Path, topic: &str, type_name: &str, data: &[u8]) -> Result<
         })
 }
 
-fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<NodeReplay> {
+/// The recorded messages of one UAV on `topics` (first copy of each step, steps up to
+/// the run's last), by topic index and step.
+fn recorded_by_step(
+    run: &RecordedRun<'_>,
+    topics: &[String],
+) -> Result<Vec<BTreeMap<u64, Message>>> {
+    let mut by_step: Vec<BTreeMap<u64, Message>> = vec![BTreeMap::new(); topics.len()];
+    let names: Vec<&str> = topics.iter().map(String::as_str).collect();
+    for m in run.bag.messages(Some(&names))? {
+        let m = m?;
+        let Some(i) = topics.iter().position(|n| *n == m.channel.topic) else {
+            continue;
+        };
+        let msg = decode(
+            run.bag.path(),
+            &m.channel.topic,
+            &m.channel.type_name,
+            &m.data,
+        )?;
+        if let Some(key) = msg
+            .step_key()
+            .filter(|k| k.uav_id == run.uav && k.step <= run.steps)
+        {
+            by_step[i].entry(key.step).or_insert(msg);
+        }
+    }
+    Ok(by_step)
+}
+
+/// The message in force at step `k` of a topic recorded once per change: the newest
+/// recorded at k or before, as published at k.
+fn in_force(recorded: &BTreeMap<u64, Message>, k: u64, period_s: f64) -> Option<Message> {
+    let (&step, m) = recorded.range(..=k).next_back()?;
+    if step == k {
+        Some(m.clone())
+    } else {
+        m.in_force_at(k, period_s)
+    }
+}
+
+fn replay<N: StepNode>(
+    params: &N::Params,
+    run: &RecordedRun<'_>,
+    period_s: f64,
+) -> Result<NodeReplay> {
     let spec = N::SPEC;
     let bag_path = run.bag.path();
     let names: Vec<String> = spec
@@ -131,47 +185,76 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
     };
     let inbox = Inbox::new(spec, stepping, run.uav, run.fleet.clone(), names.clone())?;
     // The recorded outputs of this UAV, by output and step (first copy of each).
-    let mut recorded: Vec<BTreeMap<u64, Message>> = vec![BTreeMap::new(); spec.outputs.len()];
     let out_names: Vec<String> = spec
         .outputs
         .iter()
         .map(|o| recorded_topic(run.uav, o.topic))
         .collect();
-    let out_topics: Vec<&str> = out_names.iter().map(String::as_str).collect();
-    for m in run.bag.messages(Some(&out_topics))? {
-        let m = m?;
-        let Some(i) = out_names.iter().position(|n| *n == m.channel.topic) else {
-            continue;
-        };
-        let msg = decode(bag_path, &m.channel.topic, &m.channel.type_name, &m.data)?;
-        if let Some(key) = msg
-            .step_key()
-            .filter(|k| k.uav_id == run.uav && k.step <= run.steps)
-        {
-            recorded[i].entry(key.step).or_insert(msg);
-        }
-    }
-    // The steps to compare: up to the last with a recorded first output.
-    let Some(&last) = recorded[0].keys().next_back() else {
+    let out_on_change: Vec<bool> = spec
+        .outputs
+        .iter()
+        .map(|o| recorded_on_change(o.type_name))
+        .collect();
+    let recorded = recorded_by_step(run, &out_names)?;
+    // The steps to compare: up to the last with a recorded first output published
+    // every step.
+    let first = out_on_change.iter().position(|c| !c).unwrap_or(0);
+    let Some(&last) = recorded[first].keys().next_back() else {
         bail!(
             "{}: no {} of UAV {} recorded: nothing to compare",
             bag_path.display(),
-            out_names[0],
+            out_names[first],
             run.uav
         );
     };
+    // The inputs recorded once per change, all read first: each step gets the one in
+    // force.
+    let in_on_change: Vec<bool> = spec
+        .inputs
+        .iter()
+        .map(|i| recorded_on_change(i.type_name))
+        .collect();
+    let on_change_names: Vec<String> = names
+        .iter()
+        .zip(&in_on_change)
+        .filter(|(_, c)| **c)
+        .map(|(n, _)| n.clone())
+        .collect();
+    let on_change_inputs = recorded_by_step(run, &on_change_names)?
+        .into_iter()
+        .zip(
+            in_on_change
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| **c)
+                .map(|(i, _)| i),
+        )
+        .map(|(by_step, input)| OnChangeInput {
+            input,
+            by_step,
+            next: 0,
+        })
+        .collect();
     let mut r = Replay {
         node: N::new(params)?,
         inbox,
         now: Instant::now(),
         last,
         bag_path,
+        period_s,
         recorded,
+        out_on_change,
         out_names,
+        on_change_inputs,
         rejected: BTreeMap::new(),
         out: NodeReplay::default(),
     };
-    let topics: Vec<&str> = names.iter().map(String::as_str).collect();
+    let topics: Vec<&str> = names
+        .iter()
+        .zip(&in_on_change)
+        .filter(|(_, c)| !**c)
+        .map(|(n, _)| n.as_str())
+        .collect();
     // The inputs in recorded order, each step run as soon as its inputs are in, as
     // the live node does (offered all at once, most would be steps far ahead).
     for m in run.bag.messages(Some(&topics))? {
@@ -193,31 +276,25 @@ fn replay<N: StepNode>(params: &N::Params, run: &RecordedRun<'_>) -> Result<Node
             );
             continue;
         }
-        // The first copy of each step is kept: later ones are lockstep resends.
-        let offer = loop {
-            match r.inbox.offer(i, msg.clone(), r.now) {
-                // The step waited for got no input for MAX_STEPS_AHEAD steps: it
-                // never will. (Steps are at most run.steps: this ends.)
-                Offer::TooFarAhead(_) if r.inbox.next_step().is_some_and(|k| k <= r.last) => {
-                    r.skip()?
-                }
-                offer => break offer,
-            }
-        };
-        if let Some(reason) = offer.rejection() {
-            let detail = match &offer {
-                Offer::Invalid(e) => e.to_string(),
-                _ => reason.to_string(),
-            };
-            r.reject(step, format!("{} step {step}: {detail}", m.channel.topic));
-        }
+        r.offer_on_change_until(step)?;
+        r.offer(i, msg, step)?;
         r.run_ready()?;
     }
+    r.offer_on_change_until(last)?;
+    r.run_ready()?;
     // Steps left without an input: skipped, the later ones run.
     while r.inbox.next_step().is_some_and(|k| k <= r.last) {
         r.skip()?;
     }
     Ok(r.out)
+}
+
+/// An input recorded once per change, given step by step.
+struct OnChangeInput {
+    input: usize,
+    by_step: BTreeMap<u64, Message>,
+    /// The next step to give it for.
+    next: u64,
 }
 
 /// The state of one replay.
@@ -228,8 +305,12 @@ struct Replay<'a, N: StepNode> {
     /// The last step to run.
     last: u64,
     bag_path: &'a Path,
+    period_s: f64,
     recorded: Vec<BTreeMap<u64, Message>>,
+    /// By output: recorded once per change.
+    out_on_change: Vec<bool>,
     out_names: Vec<String>,
+    on_change_inputs: Vec<OnChangeInput>,
     /// Recorded inputs the node would not take, by step: the first reason of each.
     rejected: BTreeMap<u64, String>,
     out: NodeReplay,
@@ -238,6 +319,45 @@ struct Replay<'a, N: StepNode> {
 impl<N: StepNode> Replay<'_, N> {
     fn reject(&mut self, step: u64, why: String) {
         self.rejected.entry(step).or_insert(why);
+    }
+
+    /// Offers input `i`'s message of `step` (the first copy of each step is kept:
+    /// later ones are lockstep resends).
+    fn offer(&mut self, i: usize, msg: Message, step: u64) -> Result<()> {
+        let offer = loop {
+            match self.inbox.offer(i, msg.clone(), self.now) {
+                // The step waited for got no input for MAX_STEPS_AHEAD steps: it
+                // never will. (Steps are at most run.steps: this ends.)
+                Offer::TooFarAhead(_) if self.inbox.next_step().is_some_and(|k| k <= self.last) => {
+                    self.skip()?
+                }
+                offer => break offer,
+            }
+        };
+        if let Some(reason) = offer.rejection() {
+            let detail = match &offer {
+                Offer::Invalid(e) => e.to_string(),
+                _ => reason.to_string(),
+            };
+            let topic = self.inbox.input_name(i).to_string();
+            self.reject(step, format!("{topic} step {step}: {detail}"));
+        }
+        Ok(())
+    }
+
+    /// Offers each input recorded once per change for every step up to `step`.
+    fn offer_on_change_until(&mut self, step: u64) -> Result<()> {
+        for j in 0..self.on_change_inputs.len() {
+            while self.on_change_inputs[j].next <= step {
+                let c = &mut self.on_change_inputs[j];
+                let (input, k) = (c.input, c.next);
+                c.next += 1;
+                if let Some(m) = in_force(&c.by_step, k, self.period_s) {
+                    self.offer(input, m, k)?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Runs every step whose inputs are in, comparing its outputs.
@@ -263,7 +383,12 @@ impl<N: StepNode> Replay<'_, N> {
             let i = spec
                 .output(topic)
                 .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
-            match self.recorded[i].get(&k) {
+            let rec = if self.out_on_change[i] {
+                in_force(&self.recorded[i], k, self.period_s)
+            } else {
+                self.recorded[i].get(&k).cloned()
+            };
+            match rec {
                 Some(rec) => pairs.push((i, rec, replayed)),
                 None => unrecorded.push(self.out_names[i].as_str()),
             }
@@ -278,8 +403,12 @@ impl<N: StepNode> Replay<'_, N> {
         let difference = pairs
             .iter()
             .find_map(|(i, rec, replayed)| {
-                diff_value("", &rec.to_json(), &replayed.to_json())
-                    .map(|d| format!("{} {d}", self.out_names[*i]))
+                diff_value(
+                    "",
+                    &used_fields(rec.to_json()),
+                    &used_fields(replayed.to_json()),
+                )
+                .map(|d| format!("{} {d}", self.out_names[*i]))
             })
             .or_else(|| {
                 (0..self.recorded.len())
@@ -309,6 +438,22 @@ impl<N: StepNode> Replay<'_, N> {
         self.inbox.done(k, Outputs::default(), self.now);
         self.run_ready()
     }
+}
+
+/// A message as JSON without the fields no node reads: those of a command that is
+/// not `valid` (`heading_rate` and the plan, unused by HeadingRateCommand.msg's
+/// definition; older bags, the committed sample among them, carry the reactive
+/// layer's straight roll-out there, where it now answers an empty plan).
+fn used_fields(mut m: serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    if let Value::Object(fields) = &mut m {
+        if fields.get("valid") == Some(&Value::Bool(false)) && fields.contains_key("controls") {
+            for unused in ["heading_rate", "predicted", "controls"] {
+                fields.remove(unused);
+            }
+        }
+    }
+    m
 }
 
 /// The first field where two messages (as JSON) differ, as `field: recorded X,

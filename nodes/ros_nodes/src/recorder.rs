@@ -2,7 +2,8 @@
 //! every topic of a run and writes each message into an MCAP bag ([`hcas_bag`]), like
 //! `ros2 bag record` with a known topic list.
 //!
-//! - **Topics**: [`fleet_topics`] of the scenario's fleet: `/clock`, `/world/truth`,
+//! - **Topics**: [`fleet_topics`] of the scenario's fleet (those its
+//!   [`crate::topic_filter::TopicFilter`] keeps): `/clock`, `/world/truth`,
 //!   `/viz`, `/fleet/intent` and per UAV `state`, `detections`, `reference_path`,
 //!   `cmd/track`, `conflicts`, `cmd/dmpc`, `cmd/reactive`, `cmd`; last `/diagnostics`
 //!   (what each node rejected, [`crate::diagnostics`]).
@@ -13,6 +14,9 @@
 //!   as [`hcas_ros::clock::clock_publisher_qos`]).
 //! - **Bytes**: each message is re-encoded with [`hcas_msgs::cdr::to_bytes`], which
 //!   gives the publisher's CDR byte for byte (plain CDR, little endian).
+//! - **Once per change**: `reference_path`, published every step, is written once per
+//!   revision of each publisher ([`Stamped::RECORDED_ON_CHANGE`]); replays repeat it
+//!   for the steps it stayed in force.
 //! - **Times**: log time = when the recorder received it (wall clock, ns), publish
 //!   time = the DDS source timestamp (the receive time when the writer sent none).
 //! - **Start** (the startup race): every topic is subscribed first; once each has a
@@ -237,7 +241,9 @@ impl RecorderConfig {
 /// A received message, encoded.
 struct Received {
     topic: usize,
-    cdr: Vec<u8>,
+    /// `None`: a [`Stamped::RECORDED_ON_CHANGE`] message of the revision its publisher
+    /// sent last, not written again (it still counts as delivered).
+    cdr: Option<Vec<u8>>,
     log_ns: u64,
     publish_ns: u64,
     publisher: Gid,
@@ -277,6 +283,8 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
         let sub = Arc::clone(self);
         tokio::spawn(async move {
             let mut unreadable = 0u64;
+            // Of a type recorded on change: the last revision written, by publisher.
+            let mut revisions: HashMap<Gid, u32> = HashMap::new();
             loop {
                 match sub.recv_with_info().await {
                     Ok((m, info)) => {
@@ -291,7 +299,16 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
                             .map(|t| t.to_nanos())
                             .filter(|&t| t > 0)
                             .map_or(log_ns, |t| t as u64);
-                        match hcas_msgs::cdr::to_bytes(&m) {
+                        let unchanged = M::RECORDED_ON_CHANGE
+                            && m.revision().is_some_and(|r| {
+                                revisions.insert(info.publisher_gid(), r) == Some(r)
+                            });
+                        let cdr = if unchanged {
+                            Ok(None)
+                        } else {
+                            hcas_msgs::cdr::to_bytes(&m).map(Some)
+                        };
+                        match cdr {
                             Ok(cdr) => {
                                 if tx
                                     .send(Received {
@@ -478,7 +495,9 @@ async fn record(
     let mut delivered = Delivered::<Gid>::new(cfg.topics.len());
     let write = |bag: &mut BagWriter, delivered: &mut Delivered<Gid>, r: Received| -> Result<()> {
         delivered.record(r.topic, r.publisher, r.stamp_ns);
-        bag.write_raw(channels[r.topic], r.log_ns, r.publish_ns, &r.cdr)?;
+        if let Some(cdr) = &r.cdr {
+            bag.write_raw(channels[r.topic], r.log_ns, r.publish_ns, cdr)?;
+        }
         Ok(())
     };
     // The answer to the simulator's end (created first, so that it is matched by then).

@@ -1,12 +1,19 @@
 //! Which of a launch's topics a recording keeps, with `ros2 bag record`'s options:
-//! `--topics` (names), `-e`/`--regex` (a regular expression a name must match whole)
-//! and `-x`/`--exclude-regex` (names matching it are left out). Without `--topics` or
-//! `-e` every topic is kept; `-x` applies to what the others selected.
+//! `--topics` (names), `-e`/`--regex` (a regular expression a name must match whole),
+//! `-x`/`--exclude-regex` (names matching it are left out) and `-a`/`--all`. Without
+//! `--topics` or `-e` every topic is kept but [`LEFT_OUT_BY_DEFAULT`] (`/viz`, which
+//! `--all` keeps too); `-x` applies to what the others selected.
 
 use regex_automata::meta::Regex;
 use thiserror::Error;
 
 use crate::recorder::RecordTopic;
+use crate::topics;
+
+/// The topics a recording leaves out unless `--all` or `--topics`/`-e` name them:
+/// `/viz`, a picture of what the other topics hold (drawn from `state`,
+/// `/world/truth`, `cmd` and `reference_path` by [`crate::viz`]), about half a bag.
+pub const LEFT_OUT_BY_DEFAULT: &[&str] = &[topics::VIZ];
 
 /// A recording's topic selection.
 #[derive(Debug, Clone, Default)]
@@ -14,6 +21,7 @@ pub struct TopicFilter {
     topics: Vec<String>,
     include: Option<Regex>,
     exclude: Option<Regex>,
+    all: bool,
 }
 
 /// Why a selection cannot be used.
@@ -55,12 +63,20 @@ impl TopicFilter {
             topics,
             include: include.map(|p| whole("--regex", p)).transpose()?,
             exclude: exclude.map(|p| whole("--exclude-regex", p)).transpose()?,
+            all: false,
         })
+    }
+
+    /// With `all` (`-a`/`--all`), no names or expression select every topic,
+    /// [`LEFT_OUT_BY_DEFAULT`] included.
+    pub fn with_all(self, all: bool) -> Self {
+        Self { all, ..self }
     }
 
     /// Whether `topic` is recorded.
     pub fn keeps(&self, topic: &str) -> bool {
-        let chosen = (self.topics.is_empty() && self.include.is_none())
+        let everything = self.topics.is_empty() && self.include.is_none();
+        let chosen = (everything && (self.all || !LEFT_OUT_BY_DEFAULT.contains(&topic)))
             || self.topics.iter().any(|t| t == topic)
             || self.include.as_ref().is_some_and(|r| r.is_match(topic));
         chosen && !self.exclude.as_ref().is_some_and(|r| r.is_match(topic))
@@ -98,8 +114,12 @@ mod tests {
 
     #[test]
     fn names_and_expressions_select_whole_names_and_exclusions_win() {
-        let all = TopicFilter::default();
+        let default = TopicFilter::default();
+        assert!(!default.keeps("/viz") && default.keeps("/uav1/state"));
+        let all = TopicFilter::default().with_all(true);
         assert!(all.keeps("/viz") && all.keeps("/uav1/state"));
+        let named = TopicFilter::new(vec!["/viz".into()], None, None).unwrap();
+        assert!(named.keeps("/viz") && !named.keeps("/uav1/state"));
         let f = TopicFilter::new(
             vec!["/clock".into()],
             Some("/uav[0-9]+/state"),
@@ -124,10 +144,14 @@ mod tests {
         let n = fleet.len();
         let kept = TopicFilter::new(vec![], None, Some("/viz"))
             .unwrap()
+            .with_all(true)
             .select(fleet.clone())
             .unwrap();
         assert_eq!(kept.len(), n - 1);
         assert!(kept.iter().all(|t| t.topic != "/viz"));
+        let default = TopicFilter::default().select(fleet.clone()).unwrap();
+        assert_eq!(default.len(), n - 1, "/viz is left out by default");
+        assert!(default.iter().all(|t| t.topic != "/viz"));
         let e = TopicFilter::new(vec!["/uav3/state".into()], None, None)
             .unwrap()
             .select(fleet.clone())

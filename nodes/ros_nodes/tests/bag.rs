@@ -71,8 +71,14 @@ fn dedup(mut steps: Vec<u64>) -> Vec<u64> {
 async fn a_recorded_lockstep_launch_reports_the_launch_metrics() {
     let dir = tmp("launch");
     let steps = 40;
-    let l = launch::start_recorded(&config(71, steps, &dir.join("work")), &dir.join("bags"))
-        .unwrap_or_else(|e| panic!("launch: {e:#}"));
+    // `-a`: /viz too.
+    let l = launch::start_recorded_with(
+        &config(71, steps, &dir.join("work")),
+        &dir.join("bags"),
+        &hcas_ros_nodes::topic_filter::TopicFilter::default().with_all(true),
+        BagOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("launch: {e:#}"));
     let path = l.bag_path().unwrap().to_path_buf();
     assert!(path.starts_with(dir.join("bags")));
     assert!(
@@ -111,9 +117,17 @@ async fn a_recorded_lockstep_launch_reports_the_launch_metrics() {
             steps_of::<ObstacleArray>(&bag, &topic("detections"), |m| m.step),
             every_step
         );
-        assert_eq!(
-            steps_of::<ReferencePath>(&bag, &topic("reference_path"), |m| m.step),
-            every_step
+        // Published every step, recorded once per revision.
+        let paths: Vec<(u64, u32)> = bag
+            .decode::<ReferencePath>(&topic("reference_path"))
+            .unwrap()
+            .into_iter()
+            .map(|m| (m.msg.step, m.msg.revision))
+            .collect();
+        assert_eq!(paths[0], (0, 0), "UAV {id}: the original path at step 0");
+        assert!(
+            paths.windows(2).all(|w| w[0].0 < w[1].0 && w[0].1 < w[1].1),
+            "UAV {id}: one message per revision: {paths:?}"
         );
         assert_eq!(
             steps_of::<ConflictStatus>(&bag, &topic("conflicts"), |m| m.step),
@@ -266,11 +280,12 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "opens DDS participants: run inside tests/netns.sh"]
-async fn a_recording_without_viz_uncompressed_still_reports_the_launch_metrics() {
+async fn a_recording_without_detections_uncompressed_still_reports_the_launch_metrics() {
     let dir = tmp("filtered");
     let steps = 20;
     let filter =
-        hcas_ros_nodes::topic_filter::TopicFilter::new(vec![], None, Some("/viz")).unwrap();
+        hcas_ros_nodes::topic_filter::TopicFilter::new(vec![], None, Some("/uav[0-9]+/detections"))
+            .unwrap();
     let options = hcas_bag::StoragePreset::None.apply(BagOptions::default());
     let l = launch::start_recorded_with(
         &config(74, steps, &dir.join("work")),
@@ -285,7 +300,8 @@ async fn a_recording_without_viz_uncompressed_still_reports_the_launch_metrics()
             .expect("the launch did not finish in 240 s")
             .unwrap_or_else(|e| panic!("launch: {e:#}"));
     let bag = Bag::open(&written.expect("a bag").path).unwrap();
-    assert!(bag.channel("/viz").is_none(), "/viz left out");
+    assert!(bag.channel("/viz").is_none(), "/viz left out by default");
+    assert!(bag.channel("/uav2/detections").is_none(), "-x left it out");
     assert!(bag.channel("/uav1/state").is_some());
     let compression = bag.chunk_compression().expect("indexed");
     assert_eq!(

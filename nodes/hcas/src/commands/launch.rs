@@ -3,13 +3,11 @@
 use std::os::unix::process::CommandExt;
 
 use anyhow::{bail, Context, Result};
-use hcas_bag::BagOptions;
 use hcas_core::params::ParamValue;
 use hcas_core::scenario::{ScenarioFile, MAX_LAUNCH_UAVS};
 use hcas_experiment::table;
 use hcas_ros_nodes::diagnostics;
 use hcas_ros_nodes::launch::{self, LaunchConfig, LostNode, NodeProgram};
-use hcas_ros_nodes::topic_filter::TopicFilter;
 
 use crate::cli::{progress_bar, LaunchArgs};
 
@@ -104,16 +102,13 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         let launched = if a.bag.no_bag {
             launch::start(&cfg)?
         } else {
-            let r = &a.record;
-            let filter = TopicFilter::new(
-                r.topics.clone(),
-                r.regex.as_deref(),
-                r.exclude_regex.as_deref(),
-            )?;
-            let options = r
-                .storage_preset_profile
-                .map_or_else(BagOptions::default, |p| p.apply(BagOptions::default()));
-            launch::start_recorded_with(&cfg, &a.bag.bag_dir, &filter, options)?
+            let filter = a.record.filter()?;
+            launch::start_recorded_with(
+                &cfg,
+                &a.bag.bag_dir,
+                &filter,
+                a.record.options(hcas_bag::BagOptions::live_recorder()),
+            )?
         };
         if let Some(p) = launched.bag_path() {
             println!("recording to {}", p.display());

@@ -15,6 +15,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         seed,
         plot,
         bag,
+        record,
     } = a;
     let inputs = common.load()?;
     let config = RunConfig {
@@ -38,7 +39,13 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             steps: config.steps,
             uav_ids: spec.uav_ids(),
         };
-        Some(SimBagRecorder::create(&bag.bag_dir, &info, &inputs.params)?)
+        Some(SimBagRecorder::create(
+            &bag.bag_dir,
+            &info,
+            &inputs.params,
+            &record.filter()?,
+            record.options(hcas_bag::BagOptions::default()),
+        )?)
     };
     let bar = progress_bar(config.steps, "simulate");
     let out = match recorder.as_mut() {
