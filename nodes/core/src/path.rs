@@ -174,7 +174,9 @@ impl ClosedPath {
             let turn = d_in.perp(&d_out).atan2(d_in.dot(&d_out)); // signed, CCW positive
             let tangent = corner_radius_m * (turn.abs() / 2.0).tan();
             let available = ((v - prev).norm() / 2.0).min((next - v).norm() / 2.0);
-            if tangent > available {
+            // A radius of exactly half the side (the arcs of two corners meeting at
+            // its middle) is allowed, however the trigonometry rounds.
+            if tangent > available * (1.0 + 1e-9) {
                 return Err(PathError::CornerTooTight {
                     corner: i,
                     radius_m: corner_radius_m,
@@ -182,7 +184,7 @@ impl ClosedPath {
                     available_m: available,
                 });
             }
-            let start = v - d_in * tangent;
+            let start = v - d_in * tangent.min(available);
             if turn.abs() < 1e-9 {
                 dense.push(v);
                 continue;
@@ -475,6 +477,38 @@ mod tests {
             ClosedPath::from_polygon(&square()[..2], 1.0).unwrap_err(),
             PathError::TooFewPoints(2)
         );
+    }
+
+    #[test]
+    fn a_corner_radius_of_exactly_half_the_side_is_a_circle() {
+        // A square of side 120 m, turned so that its coordinates round: each arc of
+        // radius 60 m ends in the middle of a side; the path is the 60 m circle.
+        let (r, side) = (60.0, 120.0);
+        let turned: Vec<Point2<f64>> = [(0.0, 0.0), (side, 0.0), (side, side), (0.0, side)]
+            .iter()
+            .map(|&(x, y)| {
+                let (s, c) = (0.3f64).sin_cos();
+                Point2::new(13.7 + c * x - s * y, -4.1 + s * x + c * y)
+            })
+            .collect();
+        let p = ClosedPath::rounded_polygon(&turned, r, 0.5).expect("radius = half the side");
+        assert!(
+            (p.length_m() - 2.0 * PI * r).abs() < 0.05,
+            "{}",
+            p.length_m()
+        );
+        let centre = Point2::new(
+            turned.iter().map(|q| q.x).sum::<f64>() / 4.0,
+            turned.iter().map(|q| q.y).sum::<f64>() / 4.0,
+        );
+        for q in p.points() {
+            assert!(((q - centre).norm() - r).abs() < 0.01, "{q}");
+        }
+        // A millimetre more is too tight.
+        assert!(matches!(
+            ClosedPath::rounded_polygon(&turned, r + 0.001, 0.5),
+            Err(PathError::CornerTooTight { .. })
+        ));
     }
 
     #[test]

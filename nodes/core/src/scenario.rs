@@ -95,6 +95,13 @@ pub struct Arena {
     pub y_max: f64,
 }
 
+impl Arena {
+    /// Whether `p` ([x, y] m) is inside the arena or on its border.
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        (self.x_min..=self.x_max).contains(&p[0]) && (self.y_min..=self.y_max).contains(&p[1])
+    }
+}
+
 /// How initial positions are drawn: uniformly in arc length on each UAV's path,
 /// rejecting draws closer than `min_separation_m` to a UAV already placed or to any
 /// obstacle's surface (at t = 0).
@@ -458,6 +465,14 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
     for (i, o) in s.static_obstacles.iter().enumerate() {
         unique(format!("static_obstacles[{i}].id"), o.id)?;
         coordinates(&format!("static_obstacles[{i}].center_m"), &o.center_m)?;
+        if !a.contains(o.center_m) {
+            // The world keeps every obstacle inside the arena: one outside would be
+            // moved at step 1.
+            return Err((
+                format!("static_obstacles[{i}].center_m"),
+                "expected a centre inside arena_m".into(),
+            ));
+        }
         positive(&format!("static_obstacles[{i}].radius_m"), o.radius_m, "m")?;
     }
     for (i, o) in s.dynamic_obstacles.iter().enumerate() {
@@ -502,11 +517,7 @@ fn validate(s: &ScenarioFile) -> Result<(), Invalid> {
             }
         };
         finite(&key("position_m"), &position)?;
-        if position[0] < a.x_min
-            || position[0] > a.x_max
-            || position[1] < a.y_min
-            || position[1] > a.y_max
-        {
+        if !a.contains(position) {
             return Err((key("position_m"), "expected a start inside arena_m".into()));
         }
     }
@@ -606,5 +617,19 @@ dynamic_obstacles:
         assert!(e.contains("sensing") && e.contains("deterministic"), "{e}");
         let e = error(&GOOD.replace("placement:", "placment:"));
         assert!(e.contains("unknown field `placment`"), "{e}");
+        // Outside the arena, a building would be moved inside it at step 1.
+        let e = error(&GOOD.replace("center_m: [200, 0]", "center_m: [200, 501]"));
+        assert!(
+            e.contains("static_obstacles[0].center_m") && e.contains("inside arena_m"),
+            "{e}"
+        );
+        let e = error(&GOOD.replace("position_m: [0, 300]", "position_m: [-500.5, 300]"));
+        assert!(
+            e.contains("dynamic_obstacles[0].motion.position_m") && e.contains("inside arena_m"),
+            "{e}"
+        );
+        // On the border is inside.
+        let border = GOOD.replace("center_m: [200, 0]", "center_m: [500, -500]");
+        assert!(Scenario::parse(&border, "s.yaml", &VEHICLE).is_ok());
     }
 }
