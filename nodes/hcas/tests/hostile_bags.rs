@@ -200,13 +200,16 @@ fn hostile_copies_are_counted_and_skipped_by_report_and_replay() {
             assert!(out.contains(line), "{args:?}: no {line:?} in\n{out}");
         }
     }
-    // The node rejects them as the live node does.
-    let (code, out, err) = run(&["replay", "--node", "arbiter", "--uav", "1", p]);
-    assert_eq!(code, Some(0), "{out}\n{err}");
-    assert!(
-        out.contains("51 steps replayed, no difference from the recorded outputs"),
-        "{out}"
-    );
+    // The node rejects them as the live node does; of a path recorded once per
+    // revision, the valid copy is the one in force.
+    for (node, uav) in [("arbiter", "1"), ("conflict_detector", "3")] {
+        let (code, out, err) = run(&["replay", "--node", node, "--uav", uav, p]);
+        assert_eq!(code, Some(0), "{node}: {out}\n{err}");
+        assert!(
+            out.contains("51 steps replayed, no difference from the recorded outputs"),
+            "{node}: {out}"
+        );
+    }
 }
 
 #[test]

@@ -126,8 +126,9 @@ fn decode(bag_path: &Path, topic: &str, type_name: &str, data: &[u8]) -> Result<
         })
 }
 
-/// The recorded messages of one UAV on `topics` (first copy of each step, steps up to
-/// the run's last), by topic index and step.
+/// The recorded messages of one UAV on `topics` (steps up to the run's last), by topic
+/// index and step: of each step the first copy a node would take (that passes
+/// [`crate::messages::AnyMessage::check`]), else the first.
 fn recorded_by_step(
     run: &RecordedRun<'_>,
     topics: &[String],
@@ -149,7 +150,16 @@ fn recorded_by_step(
             .step_key()
             .filter(|k| k.uav_id == run.uav && k.step <= run.steps)
         {
-            by_step[i].entry(key.step).or_insert(msg);
+            match by_step[i].entry(key.step) {
+                std::collections::btree_map::Entry::Vacant(e) => {
+                    e.insert(msg);
+                }
+                std::collections::btree_map::Entry::Occupied(mut e) => {
+                    if e.get().check().is_err() && msg.check().is_ok() {
+                        e.insert(msg);
+                    }
+                }
+            }
         }
     }
     Ok(by_step)
