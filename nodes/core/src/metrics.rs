@@ -49,14 +49,20 @@ pub struct TruthFrame {
     pub obstacles: Vec<ObjectSnapshot>,
 }
 
-/// One failure entry event.
+/// One failure entry event: at sample `step` the UAV came within R_s of the object.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FailureEvent {
     pub step: u64,
     pub uav_id: u32,
     pub object_id: u32,
     pub object_kind: ObjectKind,
+    /// The UAV's position at that sample [m, world ENU].
     pub position: Point2<f64>,
+    /// The distance then \[m\]: centre to centre from a UAV, to the surface of an
+    /// obstacle.
+    pub distance_m: f64,
+    /// The layer that commanded the UAV over the step into it ([`UavSample::layer`]).
+    pub layer: Layer,
 }
 
 /// Metrics of one run.
@@ -173,20 +179,12 @@ impl MetricsAccumulator {
                 let d = (now[j].0 - p).norm();
                 self.min_uav_separation_m = self.min_uav_separation_m.min(d);
                 let other = &frame.uavs[j];
-                self.observe(
-                    &mut inside,
-                    frame.step,
-                    u.id,
-                    other.id,
-                    ObjectKind::Uav,
-                    p,
-                    d,
-                );
+                self.observe(&mut inside, frame.step, u, other.id, ObjectKind::Uav, p, d);
             }
             obstacles.candidates(&p, obstacle_reach_m, &mut near);
             for o in near.iter().map(|&j| &frame.obstacles[j]) {
                 let d = o.distance_from(&p);
-                self.observe(&mut inside, frame.step, u.id, o.id, o.kind, p, d);
+                self.observe(&mut inside, frame.step, u, o.id, o.kind, p, d);
             }
         }
         self.inside = inside;
@@ -202,13 +200,14 @@ impl MetricsAccumulator {
         &mut self,
         inside: &mut BTreeSet<(u32, u32)>,
         step: u64,
-        uav: u32,
+        sample: &UavSample,
         object: u32,
         kind: ObjectKind,
         p: Point2<f64>,
         d: f64,
     ) {
         self.min_separation_m = self.min_separation_m.min(d);
+        let uav = sample.id;
         if d <= self.radius_safe_m {
             inside.insert((uav, object));
             if !self.inside.contains(&(uav, object)) {
@@ -218,6 +217,8 @@ impl MetricsAccumulator {
                     object_id: object,
                     object_kind: kind,
                     position: p,
+                    distance_m: d,
+                    layer: sample.layer,
                 });
             }
         }
@@ -322,6 +323,8 @@ mod tests {
                             object_id: id,
                             object_kind: kind,
                             position: p,
+                            distance_m: d,
+                            layer: u.layer,
                         });
                     }
                 }
@@ -465,6 +468,16 @@ mod tests {
             .collect();
         assert_eq!(uav1_static.len(), 1);
         assert_eq!(uav1_static[0].step, 1);
+        // At its entry: 45 − 15 m from the surface, under the DMPC's command.
+        assert!((uav1_static[0].distance_m - 30.0).abs() < 1e-12);
+        assert_eq!(uav1_static[0].layer, Layer::Dmpc);
+        let pair = r
+            .failure_events
+            .iter()
+            .find(|e| e.uav_id == 2 && e.object_kind == ObjectKind::Uav)
+            .unwrap();
+        assert_eq!((pair.step, pair.object_id), (1, 1));
+        assert!((pair.distance_m - 30.0).abs() < 1e-12 && pair.layer == Layer::Reactive);
         // UAV 2: step 0 d = −15 (entry), stays inside through step 5 (d ≤ 30 throughout).
         assert_eq!(uav2_static.len(), 1);
         assert_eq!(r.static_failures, 2);

@@ -4,8 +4,8 @@
 
 use std::fmt::Write;
 
-use hcas_core::metrics::RunMetrics;
-use hcas_core::Layer;
+use hcas_core::metrics::{FailureEvent, RunMetrics};
+use hcas_core::{Layer, ObjectKind};
 
 use crate::experiment::TestResult;
 
@@ -40,14 +40,14 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| Test | Seed | Failures | Mean collision-free distance (m) | UAV–UAV | Static | Dynamic | Min separation (m) | Cross-track (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) |"
+        "| Test | Seed | Failures | Mean collision-free distance (m) | UAV–UAV | Static | Dynamic | Min separation (m) | Min UAV–UAV (m) | Cross-track (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let m = &r.metrics;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
             r.test,
             r.seed,
             m.failures,
@@ -56,6 +56,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
             m.static_failures,
             m.dynamic_failures,
             m.min_separation_m,
+            m.min_uav_separation_m,
             m.mean_cross_track_m,
             100.0 * m.path_length_overhead,
             m.control_effort_rad2_s,
@@ -67,7 +68,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mean = |f: fn(&RunMetrics) -> f64| results.iter().map(|r| f(&r.metrics)).sum::<f64>() / n;
     let _ = writeln!(
         s,
-        "| Summation | | {} | | {} | {} | {} | | | | | |",
+        "| Summation | | {} | | {} | {} | {} | | | | | | |",
         sum(|m| m.failures),
         sum(|m| m.uav_uav_failures),
         sum(|m| m.static_failures),
@@ -82,16 +83,14 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mean_cfd = cfd.map(|v| v.iter().sum::<f64>() / n);
     let _ = writeln!(
         s,
-        "| Mean | | {:.1} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | |",
+        "| Mean | | {:.1} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | |",
         sum(|m| m.failures) as f64 / n,
         collision_free(mean_cfd),
         sum(|m| m.uav_uav_failures) as f64 / n,
         sum(|m| m.static_failures) as f64 / n,
         sum(|m| m.dynamic_failures) as f64 / n,
-        results
-            .iter()
-            .map(|r| r.metrics.min_separation_m)
-            .fold(f64::INFINITY, f64::min),
+        smallest(results, |m| m.min_separation_m),
+        smallest(results, |m| m.min_uav_separation_m),
         mean(|m| m.mean_cross_track_m),
         100.0 * mean(|m| m.path_length_overhead),
         mean(|m| m.control_effort_rad2_s),
@@ -101,7 +100,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let total: u64 = failures.iter().sum();
     let _ = writeln!(
         s,
-        "\nFailures per test over {} tests: min {}, median {}, max {}. Pooled: {}. (Min separation in the Mean row is the minimum over tests.)",
+        "\nFailures per test over {} tests: min {}, median {}, max {}. Pooled: {}. (The minimum separations in the Mean row are the minima over tests.)",
         results.len(),
         failures.iter().min().copied().unwrap_or(0),
         median(&mut failures),
@@ -113,6 +112,72 @@ pub fn experiment_table(results: &[TestResult]) -> String {
         },
     );
     s
+}
+
+/// The smallest of a metric over the tests.
+fn smallest(results: &[TestResult], f: fn(&RunMetrics) -> f64) -> f64 {
+    results
+        .iter()
+        .map(|r| f(&r.metrics))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// "UAV 3", "static 101", "dynamic 203".
+fn object(e: &FailureEvent) -> String {
+    let kind = match e.object_kind {
+        ObjectKind::Uav => "UAV",
+        ObjectKind::Static => "static",
+        ObjectKind::Dynamic => "dynamic",
+    };
+    format!("{kind} {}", e.object_id)
+}
+
+/// The columns of one failure after its test and seed.
+fn failure_row(e: &FailureEvent) -> String {
+    format!(
+        "{} | {} | {} | {:.2} | ({:.1}, {:.1}) | {}",
+        e.step,
+        e.uav_id,
+        object(e),
+        e.distance_m,
+        e.position.x,
+        e.position.y,
+        e.layer.name()
+    )
+}
+
+const FAILURE_COLUMNS: &str =
+    "Step | UAV | Object | Distance (m) | UAV position (m) | Layer in command";
+
+/// Every failure of a run, one row each (step, UAV, object, distance at entry, position,
+/// the layer that commanded the UAV into it); "No failure." without any.
+pub fn run_failures(m: &RunMetrics) -> String {
+    if m.failure_events.is_empty() {
+        return "No failure.\n".to_string();
+    }
+    let mut s = format!("| {FAILURE_COLUMNS} |\n|---|---|---|---|---|---|\n");
+    for e in &m.failure_events {
+        let _ = writeln!(s, "| {} |", failure_row(e));
+    }
+    s
+}
+
+/// Every failure of an experiment, as [`run_failures`] with each test and seed.
+pub fn experiment_failures(results: &[TestResult]) -> String {
+    let events = results
+        .iter()
+        .flat_map(|r| r.metrics.failure_events.iter().map(move |e| (r, e)));
+    let mut s = format!("| Test | Seed | {FAILURE_COLUMNS} |\n|---|---|---|---|---|---|---|---|\n");
+    let mut any = false;
+    for (r, e) in events {
+        any = true;
+        let _ = writeln!(s, "| {} | {} | {} |", r.test, r.seed, failure_row(e));
+    }
+    if any {
+        s
+    } else {
+        "No failure.\n".to_string()
+    }
 }
 
 /// The metrics of one run as a two-column table.
@@ -262,4 +327,75 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use hcas_core::metrics::FailureEvent;
+    use nalgebra::Point2;
+
+    use super::*;
+    use crate::run::LayerStats;
+
+    fn metrics(events: Vec<FailureEvent>) -> RunMetrics {
+        RunMetrics {
+            steps: 100,
+            uavs: 2,
+            failures: events.len() as u64,
+            uav_uav_failures: 0,
+            static_failures: events.len() as u64,
+            dynamic_failures: 0,
+            distance_per_uav_m: 190.0,
+            mean_collision_free_distance_m: None,
+            min_separation_m: 12.5,
+            min_uav_separation_m: 80.25,
+            mean_cross_track_m: 0.0,
+            path_length_overhead: 0.0,
+            control_effort_rad2_s: 0.0,
+            layer_share: [1.0, 0.0, 0.0, 0.0, 0.0],
+            failure_events: events,
+        }
+    }
+
+    fn test(n: usize, seed: u64, m: RunMetrics) -> TestResult {
+        TestResult {
+            test: n,
+            seed,
+            metrics: m,
+            stats: LayerStats::default(),
+        }
+    }
+
+    #[test]
+    fn every_failure_is_listed_with_its_test_object_and_layer() {
+        let event = FailureEvent {
+            step: 917,
+            uav_id: 2,
+            object_id: 104,
+            object_kind: ObjectKind::Static,
+            position: Point2::new(12.34, -5.06),
+            distance_m: 29.127,
+            layer: Layer::Reactive,
+        };
+        assert_eq!(run_failures(&metrics(vec![])), "No failure.\n");
+        let one = run_failures(&metrics(vec![event]));
+        assert_eq!(
+            one.lines().nth(2),
+            Some("| 917 | 2 | static 104 | 29.13 | (12.3, -5.1) | reactive |"),
+            "{one}"
+        );
+        let results = [
+            test(1, 1, metrics(vec![])),
+            test(2, 7, metrics(vec![event])),
+        ];
+        let all = experiment_failures(&results);
+        assert_eq!(all.lines().count(), 3, "{all}");
+        assert!(
+            all.ends_with("| 2 | 7 | 917 | 2 | static 104 | 29.13 | (12.3, -5.1) | reactive |\n"),
+            "{all}"
+        );
+        // The experiment table's minimum UAV–UAV separation, per test and over tests.
+        let table = experiment_table(&results);
+        assert!(table.contains("| 12.50 | 80.25 |"), "{table}");
+    }
 }

@@ -36,5 +36,9 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         inputs.scenario.spec.seed + tests.saturating_sub(1) as u64
     );
     print!("{}", table::experiment_table(&results));
+    print!(
+        "\nEvery failure:\n\n{}",
+        table::experiment_failures(&results)
+    );
     Ok(())
 }

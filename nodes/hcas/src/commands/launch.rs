@@ -144,6 +144,7 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         summary.steps as f64 / summary.wall_s.max(1e-9)
     );
     print!("{}", table::run_table(&summary.metrics));
+    print!("\n{}", table::run_failures(&summary.metrics));
     if let Some(path) = a.summary {
         summary.write(&path)?;
         println!("\nsummary written to {}", path.display());

@@ -75,6 +75,7 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
         print!("{}", invalid_summary(&r.invalid));
     }
     print!("{}", table::run_table(&r.metrics));
+    print!("\n{}", table::run_failures(&r.metrics));
     // What the nodes of a DDS run rejected at their boundary and how often the arbiters
     // fell back (their last `/diagnostics`).
     match diagnostics::bag_reports(&bag) {

@@ -64,6 +64,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         config.steps
     );
     print!("{}", table::run_table(&out.metrics));
+    print!("\n{}", table::run_failures(&out.metrics));
     if let Some(path) = plot {
         drawing::write(&path, &inputs.scenario, &out.frames, &out.metrics)
             .with_context(|| format!("writing plot {}", path.display()))?;
