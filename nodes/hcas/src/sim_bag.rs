@@ -32,10 +32,9 @@ pub struct SimBagRecorder {
     period_s: f64,
     speed_m_s: f64,
     regions: RegionParams,
-    /// Per UAV: the cmd applied at k−1, the reference path `/viz` drew last and a new
-    /// revision it has not drawn yet.
+    /// Per UAV: the cmd applied at k−1 and a new revision of its path `/viz` has not
+    /// drawn yet.
     applied: Vec<Option<msg::HeadingRateCommand>>,
-    references: Vec<Option<msg::ReferencePath>>,
     pending_references: Vec<Option<msg::ReferencePath>>,
     error: Option<anyhow::Error>,
 }
@@ -74,7 +73,6 @@ impl SimBagRecorder {
             speed_m_s: params.sim.vehicle.speed_m_s,
             regions: params.sim.regions,
             applied: vec![None; n],
-            references: vec![None; n],
             pending_references: vec![None; n],
             error: None,
         })
@@ -126,7 +124,7 @@ impl SimBagRecorder {
         }
     }
 
-    /// `/viz` as sensing_sim draws it at k: the cmds of k−1, the references it has.
+    /// `/viz` as sensing_sim draws it at k: the cmds of k−1, each path once per revision.
     fn viz(&mut self, r: &StepRecord) {
         let header = convert::header(r.step, self.period_s);
         let views: Vec<UavView> = r
@@ -140,16 +138,9 @@ impl SimBagRecorder {
             })
             .collect();
         let mut array = fleet_markers(&header, self.speed_m_s, &self.regions, &views, r.truth);
-        for (known, newest) in self
-            .references
-            .iter_mut()
-            .zip(self.pending_references.iter_mut())
-        {
+        for newest in &mut self.pending_references {
             if let Some(m) = newest.take() {
-                if known.as_ref().is_none_or(|r| r.revision != m.revision) {
-                    array.markers.push(reference_marker(&header, &m));
-                    *known = Some(m);
-                }
+                array.markers.push(reference_marker(&header, &m));
             }
         }
         self.put(topics::VIZ, r.step, &array);

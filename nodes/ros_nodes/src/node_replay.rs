@@ -219,27 +219,14 @@ fn replay<N: StepNode>(
     };
     // The inputs recorded once per change, all read first: each step gets the one in
     // force.
-    let in_on_change: Vec<bool> = spec
-        .inputs
-        .iter()
-        .map(|i| recorded_on_change(i.type_name))
+    let on_change: Vec<usize> = (0..spec.inputs.len())
+        .filter(|&i| recorded_on_change(spec.inputs[i].type_name))
         .collect();
-    let on_change_names: Vec<String> = names
-        .iter()
-        .zip(&in_on_change)
-        .filter(|(_, c)| **c)
-        .map(|(n, _)| n.clone())
-        .collect();
+    let on_change_names: Vec<String> = on_change.iter().map(|&i| names[i].clone()).collect();
     let on_change_inputs = recorded_by_step(run, &on_change_names)?
         .into_iter()
-        .zip(
-            in_on_change
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| **c)
-                .map(|(i, _)| i),
-        )
-        .map(|(by_step, input)| OnChangeInput {
+        .zip(&on_change)
+        .map(|(by_step, &input)| OnChangeInput {
             input,
             by_step,
             next: 0,
@@ -261,9 +248,9 @@ fn replay<N: StepNode>(
     };
     let topics: Vec<&str> = names
         .iter()
-        .zip(&in_on_change)
-        .filter(|(_, c)| !**c)
-        .map(|(n, _)| n.as_str())
+        .enumerate()
+        .filter(|(i, _)| !on_change.contains(i))
+        .map(|(_, n)| n.as_str())
         .collect();
     // The inputs in recorded order, each step run as soon as its inputs are in, as
     // the live node does (offered all at once, most would be steps far ahead).
@@ -349,7 +336,7 @@ impl<N: StepNode> Replay<'_, N> {
                 Offer::Invalid(e) => e.to_string(),
                 _ => reason.to_string(),
             };
-            let topic = self.inbox.input_name(i).to_string();
+            let topic = self.inbox.name(i).to_string();
             self.reject(step, format!("{topic} step {step}: {detail}"));
         }
         Ok(())

@@ -12,7 +12,8 @@ use crate::topics;
 
 /// The topics a recording leaves out unless `--all` or `--topics`/`-e` name them:
 /// `/viz`, a picture of what the other topics hold (drawn from `state`,
-/// `/world/truth`, `cmd` and `reference_path` by [`crate::viz`]), about half a bag.
+/// `/world/truth`, `cmd` and `reference_path` by [`crate::viz`]), about three quarters
+/// of a bag that records it.
 pub const LEFT_OUT_BY_DEFAULT: &[&str] = &[topics::VIZ];
 
 /// A recording's topic selection.

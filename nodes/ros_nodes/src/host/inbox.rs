@@ -198,11 +198,6 @@ impl Inbox {
         self.spec
     }
 
-    /// The resolved topic name of input `i` (empty for no such input).
-    pub fn input_name(&self, i: usize) -> &str {
-        self.names.get(i).map_or("", String::as_str)
-    }
-
     /// The resolved topic name of input `index`.
     pub fn name(&self, index: usize) -> &str {
         self.names.get(index).map_or("?", String::as_str)
