@@ -257,6 +257,44 @@ impl MetricsAccumulator {
     }
 }
 
+/// Each UAV's distance to its nearest object at one frame \[m\], measured as failures
+/// are: centre to centre to the other UAVs, to the surface of an obstacle.
+/// `f64::INFINITY` where nothing lies within `reach_m`; indexed like `frame.uavs`.
+pub fn nearest_distances_m(frame: &TruthFrame, reach_m: f64) -> Vec<f64> {
+    let largest_radius_m = frame
+        .obstacles
+        .iter()
+        .map(|o| o.radius_m)
+        .fold(0.0, f64::max);
+    let positions: Vec<Point2<f64>> = frame.uavs.iter().map(|u| u.state.position()).collect();
+    let uavs = Grid::new(positions.iter().copied(), reach_m);
+    let obstacles = Grid::new(
+        frame.obstacles.iter().map(|o| o.position),
+        reach_m + largest_radius_m,
+    );
+    let mut near = Vec::new();
+    positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mut nearest = f64::INFINITY;
+            uavs.candidates(p, reach_m, &mut near);
+            for &j in near.iter().filter(|&&j| j != i) {
+                nearest = nearest.min((positions[j] - p).norm());
+            }
+            obstacles.candidates(p, reach_m + largest_radius_m, &mut near);
+            for &j in &near {
+                nearest = nearest.min(frame.obstacles[j].distance_from(p));
+            }
+            if nearest <= reach_m {
+                nearest
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,8 +330,32 @@ mod tests {
         }
     }
 
-    /// The paper's Test 1 figure: 5 UAVs fly 5000 steps at 19 m/s (9500 m each) and
-    /// the fleet records 43 entries → 9500 / 43 = 220.93 m.
+    #[test]
+    fn nearest_distances_are_those_failures_count_within_the_reach() {
+        // UAVs 1 and 2 are 50 m apart; UAV 3 is 85 m from UAV 2 and 60 m from the
+        // centre of a 20 m building (40 m from its surface); UAV 4 is alone.
+        let frame = TruthFrame {
+            step: 0,
+            uavs: vec![
+                uav(1, 0.0, 0.0, 0.0, Layer::Track),
+                uav(2, 50.0, 0.0, 0.0, Layer::Track),
+                uav(3, 50.0, 85.0, 0.0, Layer::Track),
+                uav(4, 5_000.0, 0.0, 0.0, Layer::Track),
+            ],
+            obstacles: vec![obstacle(9, ObjectKind::Static, 110.0, 85.0, 20.0)],
+        };
+        let d = nearest_distances_m(&frame, 100.0);
+        assert_eq!(d.len(), 4);
+        assert!((d[0] - 50.0).abs() < 1e-12, "{d:?}");
+        assert!((d[1] - 50.0).abs() < 1e-12, "{d:?}");
+        assert!((d[2] - 40.0).abs() < 1e-12, "{d:?}");
+        assert_eq!(d[3], f64::INFINITY);
+        // Beyond a 45 m reach only UAV 3's building is near.
+        let d = nearest_distances_m(&frame, 45.0);
+        assert_eq!(d[0], f64::INFINITY);
+        assert!((d[2] - 40.0).abs() < 1e-12, "{d:?}");
+    }
+
     /// Every pair of every frame visited, in frame order: the events and minima
     /// the grid must reproduce.
     fn brute_force(frames: &[TruthFrame], radius_safe_m: f64) -> (Vec<FailureEvent>, f64, f64) {
@@ -388,6 +450,8 @@ mod tests {
         );
     }
 
+    /// The paper's Test 1 figure: 5 UAVs fly 5000 steps at 19 m/s (9500 m each) and
+    /// the fleet records 43 entries → 9500 / 43 = 220.93 m.
     #[test]
     fn paper_mean_collision_free_distance() {
         let refs: Vec<_> = (0..5).map(|i| straight_path(i as f64 * 1000.0)).collect();

@@ -12,6 +12,7 @@ use hcas_stack::Policy;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::commands::replay::parse_replay_node;
+use crate::drawing;
 use crate::inputs;
 
 #[derive(Parser)]
@@ -286,8 +287,10 @@ pub struct SimulateArgs {
     /// Seed of the run [default: the scenario's].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Write an SVG of the run (paths, tracks coloured by layer, obstacles, failures).
-    #[arg(long, value_name = "FILE.svg")]
+    /// Write a plot of the run, SVG or PNG by the name: the map (paths, tracks coloured
+    /// by layer, obstacles, failures) and, over time, each UAV's distance to its nearest
+    /// object, the layer in command and the heading rate.
+    #[arg(long, value_name = "FILE.svg|FILE.png", value_parser = drawing::plot_file)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub bag: BagArgs,
@@ -299,8 +302,8 @@ pub struct SimulateArgs {
 pub struct ReportArgs {
     /// The bag (`bags/<scenario>-<seed>-<UTC>.mcap`).
     pub bag: PathBuf,
-    /// Also write an SVG of the run.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Also write a plot of the run, SVG or PNG by the name (as `simulate --plot`).
+    #[arg(long, value_name = "FILE.svg|FILE.png", value_parser = drawing::plot_file)]
     pub plot: Option<PathBuf>,
     /// Read an unfinished bag (a recording that was killed): every complete chunk.
     #[arg(long)]
@@ -372,8 +375,8 @@ pub struct PlotArgs {
     pub steps: u64,
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Output file.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Output file, SVG or PNG by the name.
+    #[arg(long, value_name = "FILE.svg|FILE.png", value_parser = drawing::plot_file)]
     pub out: PathBuf,
 }
 

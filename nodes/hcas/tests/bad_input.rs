@@ -427,6 +427,29 @@ fn counts_beyond_their_bounds_are_named_errors() {
 }
 
 #[test]
+fn a_plot_file_of_another_format_is_refused_before_the_run() {
+    let dir = std::env::temp_dir();
+    let jpg = dir.join(format!("hcas-cli-plot-{}.jpg", std::process::id()));
+    let jpg = jpg.to_str().unwrap();
+    let sample = repo("bags/paper-sample.mcap");
+    for args in [
+        &["simulate", "--no-bag", "--plot", jpg][..],
+        &["plot", "--out", jpg][..],
+        &["report", sample.to_str().unwrap(), "--plot", jpg][..],
+    ] {
+        let (ok, err) = hcas(args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(
+            err.contains(&format!(
+                "plot file {jpg}: expected a name ending in .svg or .png"
+            )),
+            "{args:?}: {err}"
+        );
+        assert!(!std::path::Path::new(jpg).exists(), "{jpg} written");
+    }
+}
+
+#[test]
 fn output_into_a_closed_pipe_ends_by_sigpipe_without_a_panic() {
     use std::os::unix::process::ExitStatusExt;
     use std::process::Stdio;

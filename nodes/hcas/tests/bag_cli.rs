@@ -116,10 +116,31 @@ fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
     assert!(out.contains("scenario paper"), "{out}");
     assert!(out.contains("60 steps"), "{out}");
     let svg_text = std::fs::read_to_string(&svg).unwrap();
-    assert!(
-        svg_text.contains("<svg") && svg_text.contains("UAV 1 reference"),
-        "svg"
-    );
+    for panel in [
+        "<svg",
+        "UAV 1 reference",
+        "distance to the nearest object",
+        "R_s = 30 m",
+        "layer in command",
+        "heading rate",
+    ] {
+        assert!(svg_text.contains(panel), "the SVG lacks {panel:?}");
+    }
+    // The same plot as PNG: the map (900 px square) and the time panels beside it.
+    let png = dir.join("run.png");
+    let o = hcas(&[
+        "report",
+        bag.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    assert_eq!((width, height), (1660, 900));
 
     // The bag holds every topic the DDS nodes publish but /viz, one message per step;
     // reference_path once per revision.

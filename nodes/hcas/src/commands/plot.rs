@@ -1,4 +1,4 @@
-//! `hcas plot`: a scenario drawn as SVG, optionally flown first.
+//! `hcas plot`: a scenario drawn as SVG or PNG, optionally flown first.
 
 use anyhow::{Context, Result};
 use hcas_experiment::{run, RunConfig};
@@ -24,8 +24,13 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         keep_frames: true,
     };
     let run_out = run(&inputs.scenario, &inputs.params, &config, |_| {})?;
-    drawing::write(&out, &inputs.scenario, &run_out.frames, &run_out.metrics)
-        .with_context(|| format!("writing plot {}", out.display()))?;
+    let drawn = drawing::RunPlot::of_scenario(
+        &inputs.scenario,
+        &inputs.params,
+        &run_out.frames,
+        &run_out.metrics,
+    );
+    drawing::write(&out, &drawn).with_context(|| format!("writing plot {}", out.display()))?;
     println!("plot written to {}", out.display());
     Ok(())
 }

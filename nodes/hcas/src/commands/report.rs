@@ -4,7 +4,6 @@ use std::path::Path;
 
 use anyhow::{anyhow, Context, Result};
 use hcas_bag::{report, run_frames, Bag, InvalidMessage};
-use hcas_core::path::ClosedPath;
 use hcas_experiment::table;
 use hcas_ros_nodes::diagnostics;
 
@@ -89,9 +88,18 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
     }
     if let Some(out) = plot {
         let f = run_frames(&bag).map_err(|e| anyhow!("{e}"))?;
-        let paths: Vec<(u32, &ClosedPath)> = f.uav_ids.iter().copied().zip(&f.references).collect();
-        drawing::write_run(out, &run.scenario, None, &paths, &f.frames, &r.metrics)
-            .with_context(|| format!("writing plot {}", out.display()))?;
+        let drawn = drawing::RunPlot {
+            name: &run.scenario,
+            arena: None,
+            paths: f.uav_ids.iter().copied().zip(&f.references).collect(),
+            frames: &f.frames,
+            metrics: &r.metrics,
+            period_s: run.period_s,
+            radius_safe_m: run.radius_safe_m,
+            // The bag does not hold the vehicle parameters.
+            max_heading_rate_rad_s: None,
+        };
+        drawing::write(out, &drawn).with_context(|| format!("writing plot {}", out.display()))?;
         println!("\nplot written to {}", out.display());
     }
     Ok(())

@@ -66,7 +66,13 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     print!("{}", table::run_table(&out.metrics));
     print!("\n{}", table::run_failures(&out.metrics));
     if let Some(path) = plot {
-        drawing::write(&path, &inputs.scenario, &out.frames, &out.metrics)
+        let drawn = drawing::RunPlot::of_scenario(
+            &inputs.scenario,
+            &inputs.params,
+            &out.frames,
+            &out.metrics,
+        );
+        drawing::write(&path, &drawn)
             .with_context(|| format!("writing plot {}", path.display()))?;
         println!("\nplot written to {}", path.display());
     }

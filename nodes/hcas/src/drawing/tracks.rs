@@ -1,17 +1,19 @@
-//! SVG plots of a scenario and a run, drawn with plotters: reference paths, flown
-//! tracks coloured by the active layer, obstacles (dynamic ones with their tracks),
-//! UAV start positions and failure points.
+//! The map of a plot: reference paths, flown tracks coloured by the layer in command,
+//! obstacles (dynamic ones with their tracks), UAV start positions and failure points.
+//! World ENU metres, x east, y north.
 
-use std::path::Path;
-
-use anyhow::{anyhow, Result};
-use hcas_core::metrics::{RunMetrics, TruthFrame};
+use anyhow::Result;
+use hcas_core::metrics::TruthFrame;
 use hcas_core::path::ClosedPath;
-use hcas_core::scenario::{Arena, Scenario};
+use hcas_core::scenario::Arena;
 use hcas_core::{Layer, ObjectKind};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
-fn layer_colour(layer: Layer) -> RGBColor {
+use super::{err, legend, RunPlot};
+
+/// The colour of the layer in command, on the map and the layer panel.
+pub(super) fn layer_colour(layer: Layer) -> RGBColor {
     match layer {
         Layer::Track => RGBColor(90, 90, 90),
         Layer::Path => RGBColor(31, 119, 180),
@@ -21,7 +23,8 @@ fn layer_colour(layer: Layer) -> RGBColor {
     }
 }
 
-const PATH_COLOURS: [RGBColor; 6] = [
+/// One colour a UAV, by its index in the frames, on the map and the time panels.
+pub(super) const PATH_COLOURS: [RGBColor; 6] = [
     RGBColor(141, 160, 203),
     RGBColor(252, 141, 98),
     RGBColor(102, 194, 165),
@@ -29,30 +32,6 @@ const PATH_COLOURS: [RGBColor; 6] = [
     RGBColor(166, 216, 84),
     RGBColor(229, 196, 148),
 ];
-
-/// Writes the SVG. `frames` may be just the initial frame (a layout plot).
-pub fn write(
-    path: &Path,
-    scenario: &Scenario,
-    frames: &[TruthFrame],
-    metrics: &RunMetrics,
-) -> Result<()> {
-    let paths: Vec<(u32, &ClosedPath)> = scenario
-        .spec
-        .uavs
-        .iter()
-        .map(|u| u.id)
-        .zip(&scenario.paths)
-        .collect();
-    write_run(
-        path,
-        &scenario.spec.name,
-        Some(scenario.spec.arena_m),
-        &paths,
-        frames,
-        metrics,
-    )
-}
 
 /// The area a run covers: every reference path and every frame's UAVs and
 /// obstacles, with a 5 % margin (the arena of a run known only from its bag).
@@ -104,31 +83,32 @@ fn bounds(paths: &[(u32, &ClosedPath)], frames: &[TruthFrame]) -> Arena {
     }
 }
 
-/// Writes the SVG of a run given its reference paths `(UAV id, path)` (the arena:
-/// the scenario's, or when `None` the area the paths and frames cover).
-pub fn write_run(
-    path: &Path,
-    name: &str,
-    arena: Option<Arena>,
-    paths: &[(u32, &ClosedPath)],
-    frames: &[TruthFrame],
-    metrics: &RunMetrics,
+/// Draws the map of `plot` on `root`.
+pub(super) fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    plot: &RunPlot,
 ) -> Result<()> {
+    let RunPlot {
+        name,
+        arena,
+        ref paths,
+        frames,
+        metrics,
+        ..
+    } = *plot;
     let a = arena.unwrap_or_else(|| bounds(paths, frames));
-    let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| anyhow!("{e:?}");
-    root.fill(&WHITE).map_err(err)?;
     let title = if frames.len() > 1 {
         format!(
-            "{}: {} steps, {} failures",
+            "{}: {} steps, {} failure{}",
             name,
             frames.len() - 1,
-            metrics.failures
+            metrics.failures,
+            if metrics.failures == 1 { "" } else { "s" }
         )
     } else {
         format!("{}: layout", name)
     };
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(36)
@@ -260,13 +240,5 @@ pub fn write_run(
         )
         .map_err(err)?;
 
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    legend(&mut chart)
 }
