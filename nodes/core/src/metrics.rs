@@ -17,6 +17,10 @@
 //! - **Control effort**: ∫u² dt per UAV [rad²/s], fleet mean.
 //! - **Time share per layer**: fraction of UAV-steps whose applied command came from
 //!   each layer.
+//! - **Layer switches**: steps whose layer in command differs from the UAV's last
+//!   step's; a **one-step switch** is a layer in command for one step only between two
+//!   steps of the same other layer (A, B, A): a hand-over that chatters. Both per
+//!   1,000 UAV-steps in the tables.
 //!
 //! Samples are the states at t = k·T, fed one frame per step.
 
@@ -89,7 +93,29 @@ pub struct RunMetrics {
     pub control_effort_rad2_s: f64,
     /// Share of UAV-steps per layer, in [`Layer::ALL`] order.
     pub layer_share: [f64; 5],
+    /// UAV-steps whose layer in command differs from the UAV's last step's.
+    #[serde(default)]
+    pub layer_switches: u64,
+    /// UAV-steps whose layer was in command for that step only, between two steps of
+    /// one other layer (the middle step of A, B, A).
+    #[serde(default)]
+    pub one_step_switches: u64,
     pub failure_events: Vec<FailureEvent>,
+}
+
+impl RunMetrics {
+    /// UAV-steps flown: each UAV's steps, summed.
+    pub fn uav_steps(&self) -> u64 {
+        self.steps.saturating_mul(self.uavs as u64)
+    }
+}
+
+/// `count` per 1,000 of `uav_steps`; 0 over no step.
+pub fn per_thousand(count: u64, uav_steps: u64) -> f64 {
+    match uav_steps {
+        0 => 0.0,
+        n => 1000.0 * count as f64 / n as f64,
+    }
 }
 
 /// Accumulates [`RunMetrics`] frame by frame.
@@ -108,6 +134,10 @@ pub struct MetricsAccumulator {
     cross_track_sum_m: f64,
     effort: Vec<f64>,
     layer_counts: [u64; 5],
+    /// Each UAV's layers in command over its last two steps (older first).
+    recent_layers: Vec<[Option<Layer>; 2]>,
+    layer_switches: u64,
+    one_step_switches: u64,
     min_separation_m: f64,
     min_uav_separation_m: f64,
     events: Vec<FailureEvent>,
@@ -129,6 +159,9 @@ impl MetricsAccumulator {
             cross_track_sum_m: 0.0,
             effort: vec![0.0; n],
             layer_counts: [0; 5],
+            recent_layers: vec![[None; 2]; n],
+            layer_switches: 0,
+            one_step_switches: 0,
             min_separation_m: f64::INFINITY,
             min_uav_separation_m: f64::INFINITY,
             events: Vec::new(),
@@ -154,6 +187,15 @@ impl MetricsAccumulator {
                 let ds = (proj.s_m - last[i].1 + len / 2.0).rem_euclid(len) - len / 2.0;
                 self.progress_m[i] += ds;
                 self.effort[i] += u.heading_rate_rad_s.powi(2) * self.period_s;
+                // Frame 0 has no step into it: its layer is not a command's.
+                let [older, last] = self.recent_layers[i];
+                if last.is_some_and(|l| l != u.layer) {
+                    self.layer_switches += 1;
+                    if older.is_some_and(|o| o == u.layer) {
+                        self.one_step_switches += 1;
+                    }
+                }
+                self.recent_layers[i] = [last, Some(u.layer)];
             }
             self.layer_counts[u.layer.code() as usize] += 1;
         }
@@ -252,6 +294,8 @@ impl MetricsAccumulator {
             },
             control_effort_rad2_s: self.effort.iter().sum::<f64>() / n,
             layer_share: self.layer_counts.map(|c| c as f64 / total_layers),
+            layer_switches: self.layer_switches,
+            one_step_switches: self.one_step_switches,
             failure_events: self.events.clone(),
         }
     }
@@ -328,6 +372,33 @@ mod tests {
             velocity: Vector2::zeros(),
             radius_m: r,
         }
+    }
+
+    #[test]
+    fn layer_switches_and_one_step_switches_are_counted_per_uav() {
+        // UAV 1's layer in command at frames 0..=7: T (frame 0: no step into it), then
+        // P, T, P, P, D, P, T over steps 1..=7. Switches at steps 2, 3, 5, 6, 7: 5.
+        // One-step layers: T at step 2 (P, T, P) and D at step 5 (P, D, P): 2; P at
+        // step 6 is followed by T, not D. UAV 2 tracks throughout: none.
+        use Layer::{Dmpc as D, Path as P, Track as T};
+        let layers = [T, P, T, P, P, D, P, T];
+        let mut acc =
+            MetricsAccumulator::new(30.0, 0.1, vec![straight_path(0.0), straight_path(1000.0)]);
+        for (k, &l) in layers.iter().enumerate() {
+            acc.add(&TruthFrame {
+                step: k as u64,
+                uavs: vec![
+                    uav(1, k as f64, 0.0, 0.0, l),
+                    uav(2, k as f64, 1000.0, 0.0, T),
+                ],
+                obstacles: Vec::new(),
+            });
+        }
+        let m = acc.finish();
+        assert_eq!((m.layer_switches, m.one_step_switches), (5, 2));
+        // 7 steps × 2 UAVs.
+        assert_eq!(m.uav_steps(), 14);
+        assert!((per_thousand(m.layer_switches, m.uav_steps()) - 5000.0 / 14.0).abs() < 1e-9);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use hcas_core::metrics::{FailureEvent, RunMetrics};
+use hcas_core::metrics::{per_thousand, FailureEvent, RunMetrics};
 use hcas_core::{Layer, ObjectKind};
 
 use crate::experiment::TestResult;
@@ -34,20 +34,37 @@ fn median(values: &mut [u64]) -> f64 {
     }
 }
 
+/// Layer switches and one-step switches of `results` per 1,000 UAV-steps, pooled
+/// (all tests' switches over all their UAV-steps): "12.5 / 3.1".
+fn switches(results: &[TestResult]) -> String {
+    let steps: u64 = results.iter().map(|r| r.metrics.uav_steps()).sum();
+    let pooled = |count: fn(&RunMetrics) -> u64| {
+        per_thousand(results.iter().map(|r| count(&r.metrics)).sum(), steps)
+    };
+    format!(
+        "{:.1} / {:.1}",
+        pooled(|m| m.layer_switches),
+        pooled(|m| m.one_step_switches)
+    )
+}
+
 /// The experiment table, one row per test, then Summation and Mean rows, then the
 /// distribution of failures per test.
 pub fn experiment_table(results: &[TestResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| Test | Seed | Failures | Mean collision-free distance (m) | UAV–UAV | Static | Dynamic | Min separation (m) | Min UAV–UAV (m) | Cross-track (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) |"
+        "| Test | Seed | Failures | Mean collision-free distance (m) | UAV–UAV | Static | Dynamic | Min separation (m) | Min UAV–UAV (m) | Cross-track (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Switches / one-step per 1,000 UAV-steps |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in results {
         let m = &r.metrics;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} |",
             r.test,
             r.seed,
             m.failures,
@@ -61,6 +78,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
             100.0 * m.path_length_overhead,
             m.control_effort_rad2_s,
             layer_share(m),
+            switches(std::slice::from_ref(r)),
         );
     }
     let n = results.len().max(1) as f64;
@@ -68,7 +86,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mean = |f: fn(&RunMetrics) -> f64| results.iter().map(|r| f(&r.metrics)).sum::<f64>() / n;
     let _ = writeln!(
         s,
-        "| Summation | | {} | | {} | {} | {} | | | | | | |",
+        "| Summation | | {} | | {} | {} | {} | | | | | | | |",
         sum(|m| m.failures),
         sum(|m| m.uav_uav_failures),
         sum(|m| m.static_failures),
@@ -83,7 +101,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mean_cfd = cfd.map(|v| v.iter().sum::<f64>() / n);
     let _ = writeln!(
         s,
-        "| Mean | | {:.1} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | |",
+        "| Mean | | {:.1} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | | {} |",
         sum(|m| m.failures) as f64 / n,
         collision_free(mean_cfd),
         sum(|m| m.uav_uav_failures) as f64 / n,
@@ -94,6 +112,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
         mean(|m| m.mean_cross_track_m),
         100.0 * mean(|m| m.path_length_overhead),
         mean(|m| m.control_effort_rad2_s),
+        switches(results),
     );
     let mut failures: Vec<u64> = results.iter().map(|r| r.metrics.failures).collect();
     let distance: f64 = results.iter().map(|r| r.metrics.distance_per_uav_m).sum();
@@ -223,6 +242,14 @@ pub fn run_table(m: &RunMetrics) -> String {
             "Time share track / path / DMPC / reactive (%)",
             layer_share(m),
         ),
+        (
+            "Layer switches / one-step switches per 1,000 UAV-steps",
+            format!(
+                "{:.1} / {:.1}",
+                per_thousand(m.layer_switches, m.uav_steps()),
+                per_thousand(m.one_step_switches, m.uav_steps())
+            ),
+        ),
     ];
     let _ = writeln!(s, "| Metric | Value |\n|---|---|");
     for (k, v) in rows {
@@ -291,9 +318,9 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
     );
     let _ = writeln!(
         s,
-        "\n| Policy | UAV–UAV failures | Static | Dynamic | Min separation (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Fallbacks |"
+        "\n| Policy | UAV–UAV failures | Static | Dynamic | Min separation (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Switches / one-step per 1,000 UAV-steps | Fallbacks |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for (name, r) in names.iter().zip(results) {
         let n = r.len().max(1) as f64;
         let total = |f: fn(&RunMetrics) -> u64| r.iter().map(|t| f(&t.metrics)).sum::<u64>();
@@ -313,7 +340,7 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {} |",
+            "| {name} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {} | {} |",
             total(|m| m.uav_uav_failures),
             total(|m| m.static_failures),
             total(|m| m.dynamic_failures),
@@ -323,6 +350,7 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
             100.0 * mean(|m| m.path_length_overhead),
             mean(|m| m.control_effort_rad2_s),
             share.join(" / "),
+            switches(r),
             r.iter().map(|t| t.stats.fallbacks).sum::<u64>(),
         );
     }
@@ -353,6 +381,8 @@ mod tests {
             path_length_overhead: 0.0,
             control_effort_rad2_s: 0.0,
             layer_share: [1.0, 0.0, 0.0, 0.0, 0.0],
+            layer_switches: 10,
+            one_step_switches: 3,
             failure_events: events,
         }
     }
@@ -364,6 +394,16 @@ mod tests {
             metrics: m,
             stats: LayerStats::default(),
         }
+    }
+
+    #[test]
+    fn the_run_table_gives_layer_switches_per_thousand_uav_steps() {
+        // 10 and 3 switches over 100 steps of 2 UAVs: 50.0 and 15.0 per 1,000.
+        let t = run_table(&metrics(Vec::new()));
+        assert!(
+            t.contains("| Layer switches / one-step switches per 1,000 UAV-steps | 50.0 / 15.0 |"),
+            "{t}"
+        );
     }
 
     #[test]
