@@ -446,9 +446,49 @@ fn a_flipped_bit_in_a_message_is_a_crc_error_at_open() {
     let flipped = tmp("crc_flipped.mcap");
     let e = Bag::open_bytes(&flipped, b).unwrap_err();
     assert_names_file(&e, &flipped);
-    assert!(e.to_string().contains("checking its CRCs"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("(the file is corrupted): its records' CRC is"),
+        "{e}"
+    );
     // The untouched bag opens.
     Bag::open_bytes(&path, bytes).unwrap();
+}
+
+/// A chunk header that declares more decompressed bytes than its records hold (a
+/// field no CRC covers) is refused before any reader allocates that size: at open
+/// (the data section's CRC unset, as a writer may leave it) and in recovery, which
+/// stops there and says why.
+#[test]
+fn a_chunk_declaring_more_than_it_holds_is_refused_before_it_is_allocated() {
+    let path = tmp("size_src.mcap");
+    let mut b = write_bag(&path, small_chunks());
+    // The first chunk record (opcode 0x06; each record is opcode, 8-byte length, body);
+    // its body starts with 16 bytes of times, then the uncompressed size.
+    let mut chunk = 8;
+    while b[chunk] != 0x06 {
+        chunk += 9 + u64::from_le_bytes(b[chunk + 1..chunk + 9].try_into().unwrap()) as usize;
+    }
+    let size_at = chunk + 9 + 16;
+    let held = u64::from_le_bytes(b[size_at..size_at + 8].try_into().unwrap());
+    b[size_at..size_at + 8].copy_from_slice(&(400u64 << 20).to_le_bytes());
+    // DataEnd (0x0F, length 4, CRC): CRC 0, not checked.
+    let data_end = b
+        .windows(13)
+        .rposition(|w| w[0] == 0x0F && w[1..9] == 4u64.to_le_bytes())
+        .unwrap();
+    b[data_end + 9..data_end + 13].copy_from_slice(&0u32.to_le_bytes());
+    let expected = format!("it declares 419430400 decompressed bytes and holds {held}");
+    let e = Bag::open_bytes(&path, b.clone()).unwrap_err();
+    assert_names_file(&e, &path);
+    assert!(
+        e.to_string()
+            .contains(&format!("chunk 1 (the file is corrupted): {expected}")),
+        "{e}"
+    );
+    let recovered = Bag::recover_bytes(&path, &b).unwrap();
+    let why = recovered.recovery().unwrap().stopped_by.as_deref().unwrap();
+    assert!(why.contains(&expected), "{why}");
 }
 
 /// The sample bag of the repository.

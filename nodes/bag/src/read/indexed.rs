@@ -36,7 +36,7 @@ impl Bag {
         // parser reserve a gigabyte.
         check_crcs(&path, &bytes)?;
         let summary = read_summary(&path, &bytes)?;
-        check_chunk_indexes(&path, bytes.len() as u64, &summary)?;
+        check_chunk_indexes(&path, &bytes, &summary)?;
         let metadata = metadata_records(&path, &bytes, &summary)?;
         let mut channels = channels_of(&summary);
         let by_id = index(&mut channels);
@@ -86,18 +86,40 @@ impl Bag {
 }
 
 /// Every CRC the file carries, checked once at open: each chunk's (over its
-/// decompressed records), the data section's and the summary section's (those a
+/// decompressed records, streamed with its declared size checked: see
+/// [`super::chunk_size`]), the data section's and the summary section's (those a
 /// writer left 0 are not set). A flipped bit is an error naming the file, not a wrong
 /// table.
 fn check_crcs(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
-            .with_validate_chunk_crcs(true)
+            .with_emit_chunks(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
             .with_record_length_limit(RECORD_LIMIT),
     );
-    super::recover::drive(&mut reader, bytes, |_, _| Ok(true)).map_err(|source| BagError::Mcap {
+    let mut chunks = 0usize;
+    let mut bad_chunk = None;
+    let walked = super::recover::drive(&mut reader, bytes, |opcode, body| {
+        if opcode != mcap::records::op::CHUNK {
+            return Ok(true);
+        }
+        chunks += 1;
+        match super::chunk_size::check(body, RECORD_LIMIT) {
+            Ok(()) => Ok(true),
+            Err(problem) => {
+                bad_chunk = Some(problem);
+                Ok(false)
+            }
+        }
+    });
+    if let Some(problem) = bad_chunk {
+        return Err(malformed(
+            path,
+            format!("chunk {chunks} (the file is corrupted): {problem}"),
+        ));
+    }
+    walked.map_err(|source| BagError::Mcap {
         path: path.to_path_buf(),
         context: "checking its CRCs (the file is corrupted)".into(),
         source,
@@ -142,8 +164,11 @@ fn read_summary(path: &Path, bytes: &[u8]) -> Result<Summary> {
     }
 }
 
-/// Checks that every chunk index points inside the `len`-byte file.
-fn check_chunk_indexes(path: &Path, len: u64, summary: &Summary) -> Result<()> {
+/// Checks that every chunk index points inside the file, to a chunk record whose
+/// decompressed size (checked by [`check_crcs`]) is the one the index declares: the
+/// indexed reader allocates the index's size.
+fn check_chunk_indexes(path: &Path, bytes: &[u8], summary: &Summary) -> Result<()> {
+    let len = bytes.len() as u64;
     for c in &summary.chunk_indexes {
         if c.chunk_start_offset
             .checked_add(c.chunk_length)
@@ -154,6 +179,26 @@ fn check_chunk_indexes(path: &Path, len: u64, summary: &Summary) -> Result<()> {
                 format!(
                     "a chunk index points to bytes {}+{} past the end of the {len}-byte file",
                     c.chunk_start_offset, c.chunk_length
+                ),
+            ));
+        }
+        // The record: opcode, length (8 bytes), start and end time (16), then the size.
+        let at = c.chunk_start_offset as usize;
+        let record_size = bytes
+            .get(at..at + 33)
+            .filter(|r| r[0] == mcap::records::op::CHUNK)
+            .map(|r| u64::from_le_bytes(r[25..33].try_into().expect("8 bytes")));
+        if record_size != Some(c.uncompressed_size) {
+            return Err(malformed(
+                path,
+                format!(
+                    "the chunk index at byte {} declares {} decompressed bytes; the chunk {}",
+                    c.chunk_start_offset,
+                    c.uncompressed_size,
+                    match record_size {
+                        Some(n) => format!("holds {n}"),
+                        None => "is not there".to_string(),
+                    }
                 ),
             ));
         }

@@ -2,6 +2,7 @@
 //! log-time order, raw or decoded into the hcas_msgs types: a finished bag through
 //! its indexes ([`indexed`]), an unfinished one by a sequential scan ([`recover`]).
 
+mod chunk_size;
 mod indexed;
 mod lengths;
 mod recover;

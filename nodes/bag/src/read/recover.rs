@@ -278,6 +278,11 @@ fn scan_records(bytes: &[u8], scan: &mut Scan) -> (Option<String>, bool) {
                 return Ok(false);
             }
             op::CHUNK => {
+                // Its declared size first: the reader below allocates it.
+                if let Err(problem) = super::chunk_size::check(body, RECORD_LIMIT) {
+                    stopped_by = Some(format!("record {index} (a chunk): {problem}"));
+                    return Ok(false);
+                }
                 // The chunk record again, through a reader that decompresses it.
                 let mut record = Vec::with_capacity(9 + body.len());
                 record.push(op::CHUNK);

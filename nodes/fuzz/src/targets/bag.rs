@@ -11,12 +11,12 @@
 //! a mutated chunk header gets through as it is).
 //!
 //! Property: `Ok` or a [`hcas_bag::BagError`], never a panic or a hang; a recovered
-//! bag never holds more messages than the seed. Bound: 640 MiB a case. A chunk's
-//! declared decompressed size is reserved before it is decompressed, and that size
-//! is not covered by the chunk's CRC: the reader caps it at 512 MiB
-//! (`hcas_bag`'s record limit), which a shifted or flipped chunk header reaches;
-//! everything else — the copies of the bag, the decompressed chunks, the report's
-//! frames — takes under 16 MiB.
+//! bag never holds more messages than the seed. Bound: 32 MiB a case. A chunk's
+//! declared decompressed size, which its CRC does not cover, is checked against what
+//! its records decompress to (streamed into a fixed buffer) before a reader reserves
+//! it, so a shifted or flipped chunk header no longer reserves up to the reader's
+//! 512 MiB record limit; the copies of the bag, the decompressed chunks and the
+//! report's frames take under 16 MiB.
 
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
@@ -31,7 +31,7 @@ use crate::Target;
 pub(super) const TARGET: Target = Target {
     name: "bag",
     about: "bag open and recovery, then a report: mutated bags/paper-sample.mcap",
-    max_case_bytes: 640 << 20,
+    max_case_bytes: 32 << 20,
     drive: |runner, guard| crate::drive(runner, guard, input(), check),
 };
 
