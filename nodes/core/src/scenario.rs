@@ -20,6 +20,11 @@
 //!        heading_rad: 0.5, heading_noise_rad_per_sqrt_s: 0.4}}}
 //! ```
 //!
+//! A UAV may have a staged start, `start_arc_m: 234.25` beside its `path`: that far
+//! along the path (arc length from its first sample, in the direction of flight),
+//! heading along it, instead of a drawn one (`params/scenarios/encounters/` stages
+//! its encounters so).
+//!
 //! Dynamic obstacles reflect off the arena's border (the velocity component
 //! normal to the wall flips), so they keep crossing the paths for the whole run.
 //! Ids are unique across UAVs and obstacles.
@@ -131,6 +136,12 @@ pub struct UavSpec {
     pub id: u32,
     #[serde(with = "serde_yaml_ng::with::singleton_map")]
     pub path: PathSpec,
+    /// A staged start: the UAV starts this far along its path \[m\] (arc length from
+    /// the path's first sample, in its direction of flight; in [0, the path's length)),
+    /// heading along it. Without it the start is drawn (`placement`); a staged start
+    /// is not held to `placement.min_separation_m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_arc_m: Option<f64>,
 }
 
 /// A static non-cooperative obstacle (a new building): a circle.
@@ -224,11 +235,24 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(i, u)| {
-                build_path(&u.path, spacing).map_err(|message| ScenarioError {
+                let error = |key: &str, message: String| ScenarioError {
                     file: origin.to_string(),
-                    key: format!("uavs[{i}].path"),
+                    key: format!("uavs[{i}].{key}"),
                     message,
-                })
+                };
+                let path = build_path(&u.path, spacing).map_err(|m| error("path", m))?;
+                match u.start_arc_m {
+                    Some(s) if !(s.is_finite() && (0.0..path.length_m()).contains(&s)) => {
+                        Err(error(
+                            "start_arc_m",
+                            format!(
+                                "expected an arc length in [0, {:.1}) m, the path's length; got {s}",
+                                path.length_m()
+                            ),
+                        ))
+                    }
+                    _ => Ok(path),
+                }
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
@@ -574,6 +598,26 @@ dynamic_obstacles:
         Scenario::parse(text, "s.yaml", &VEHICLE)
             .unwrap_err()
             .to_string()
+    }
+
+    #[test]
+    fn a_staged_start_lies_on_the_path_and_is_checked_against_its_length() {
+        let staged = GOOD.replace(
+            "corner_radius_m: 50}}\n",
+            "corner_radius_m: 50}}\n    start_arc_m: 120.5\n",
+        );
+        let s = Scenario::parse(&staged, "s.yaml", &VEHICLE).unwrap();
+        assert_eq!(s.spec.uavs[0].start_arc_m, Some(120.5));
+        let length = s.paths[0].length_m();
+        for bad in ["-1.0", &format!("{length}"), ".nan", "1e300"] {
+            let e = error(&staged.replace("start_arc_m: 120.5", &format!("start_arc_m: {bad}")));
+            assert!(
+                e.contains("s.yaml")
+                    && e.contains("uavs[0].start_arc_m")
+                    && e.contains("expected an arc length in [0, "),
+                "{bad}: {e}"
+            );
+        }
     }
 
     #[test]

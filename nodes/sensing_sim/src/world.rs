@@ -51,9 +51,10 @@ pub struct World {
 
 impl World {
     /// The world at step 0 for `seed`: obstacles at their scenario starts, each UAV
-    /// at a point of its path drawn uniformly in arc length, heading along the path,
-    /// rejecting draws within `placement.min_separation_m` of a UAV already placed
-    /// or of an obstacle's surface.
+    /// at its staged start (`start_arc_m`) or at a point of its path drawn uniformly
+    /// in arc length, heading along the path, rejecting draws within
+    /// `placement.min_separation_m` of a UAV already placed or of an obstacle's
+    /// surface.
     pub fn new(
         scenario: &Scenario,
         vehicle: VehicleParams,
@@ -98,21 +99,23 @@ impl World {
         let min_sep = spec.placement.min_separation_m;
         let mut uavs: Vec<SimUav> = Vec::with_capacity(spec.uavs.len());
         for (u, path) in spec.uavs.iter().zip(&scenario.paths) {
-            let mut placed = None;
-            for _ in 0..spec.placement.max_attempts {
-                let s = rng.random::<f64>() * path.length_m();
-                let p = path.point_at(s);
-                let clear = uavs
-                    .iter()
-                    .all(|o| (o.state.position() - p).norm() >= min_sep)
-                    && obstacles
-                        .iter()
-                        .all(|o| o.snapshot.distance_from(&p) >= min_sep);
-                if clear {
-                    placed = Some(UavState::new(p.x, p.y, path.heading_at(s)));
-                    break;
+            let placed = match u.start_arc_m {
+                Some(s) => {
+                    let p = path.point_at(s);
+                    Some(UavState::new(p.x, p.y, path.heading_at(s)))
                 }
-            }
+                None => (0..spec.placement.max_attempts).find_map(|_| {
+                    let s = rng.random::<f64>() * path.length_m();
+                    let p = path.point_at(s);
+                    let clear = uavs
+                        .iter()
+                        .all(|o| (o.state.position() - p).norm() >= min_sep)
+                        && obstacles
+                            .iter()
+                            .all(|o| o.snapshot.distance_from(&p) >= min_sep);
+                    clear.then(|| UavState::new(p.x, p.y, path.heading_at(s)))
+                }),
+            };
             let state = placed.ok_or_else(|| PlacementError {
                 file: scenario.origin.clone(),
                 uav_id: u.id,
@@ -234,6 +237,33 @@ dynamic_obstacles:
 "#
         );
         Scenario::parse(&text, "w.yaml", &VEHICLE).unwrap()
+    }
+
+    #[test]
+    fn a_staged_start_is_the_point_of_its_path_at_that_arc_length() {
+        let text = "name: t\nseed: 1\nsteps: 10\nsensing: deterministic
+arena_m: {x_min: -500, x_max: 500, y_min: -500, y_max: 500}
+placement: {min_separation_m: 1000, max_attempts: 10}
+uavs:
+  - id: 1
+    path: {polygon: {vertices_m: [[0, 0], [300, 0], [300, 200], [0, 200]]}}
+    start_arc_m: 350
+static_obstacles: []
+dynamic_obstacles: []
+";
+        let scenario = Scenario::parse(text, "t.yaml", &VEHICLE).unwrap();
+        // 350 m along: past the 300 m bottom edge, 50 m up the right one, heading north;
+        // no draw, so the unreachable 1,000 m separation does not matter.
+        let world = World::new(&scenario, VEHICLE, 7).unwrap();
+        let s = world.uavs()[0].state;
+        assert!(
+            (s.x - 300.0).abs() < 1e-6 && (s.y - 50.0).abs() < 1e-6,
+            "{s:?}"
+        );
+        assert!(
+            (s.heading - std::f64::consts::FRAC_PI_2).abs() < 1e-9,
+            "{s:?}"
+        );
     }
 
     #[test]

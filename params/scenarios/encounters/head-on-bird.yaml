@@ -1,0 +1,22 @@
+# Two UAVs head-on, a bird (radius 2 m, 10 m/s north) reaching the meeting point as they do: UAV 1 east along y = 0, UAV 2 west along it.
+# Staged (`start_arc_m`, nodes/core/src/scenario.rs): every UAV starts 400 m before the
+# meeting point at the origin, so all arrive there together after about 21 s at 19 m/s.
+# Paths are 1,200 m × 300 m rectangles with 60 m corners; on each the straight edge
+# through the origin starts 94.25 m along the path (the first corner's arc), so a start
+# 400 m before the origin is at arc length 234.25 m.
+name: head-on-bird
+seed: 1
+steps: 600                       # 60 s: the meeting and what follows it
+sensing: deterministic
+arena_m: {x_min: -1000, x_max: 1000, y_min: -1000, y_max: 1000}
+placement: {min_separation_m: 100, max_attempts: 100}
+uavs:
+  - id: 1
+    path: {rounded_polygon: {corner_radius_m: 60, vertices_m: [[-600.0, 0.0], [600.0, 0.0], [600.0, 300.0], [-600.0, 300.0]]}}
+    start_arc_m: 234.25
+  - id: 2
+    path: {rounded_polygon: {corner_radius_m: 60, vertices_m: [[600.0, 0.0], [-600.0, 0.0], [-600.0, -300.0], [600.0, -300.0]]}}
+    start_arc_m: 234.25
+static_obstacles: []
+dynamic_obstacles:
+  - {id: 201, radius_m: 2, motion: {constant_velocity: {position_m: [0.0, -210.0], velocity_m_s: [0.0, 10.0]}}}
