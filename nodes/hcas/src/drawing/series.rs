@@ -5,7 +5,7 @@
 
 use std::ops::Range;
 
-use anyhow::Result;
+use anyhow::{anyhow, Result};
 use hcas_core::metrics::nearest_distances_m;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -23,9 +23,17 @@ pub(super) fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     plot: &RunPlot,
 ) -> Result<()> {
-    let panels = area.split_evenly((3, 1));
     let last = plot.frames.last().map_or(0, |f| f.step) as f64;
     let time = 0.0..(last * plot.period_s).max(plot.period_s);
+    let reach_m = REACH_IN_RADII * plot.radius_safe_m;
+    if !(time.end.is_finite() && time.end > 0.0 && reach_m.is_finite() && reach_m > 0.0) {
+        return Err(anyhow!(
+            "a run of T = {} s and R_s = {} m has no time axis or distance axis to draw",
+            plot.period_s,
+            plot.radius_safe_m
+        ));
+    }
+    let panels = area.split_evenly((3, 1));
     distances(&panels[0], plot, time.clone())?;
     layers(&panels[1], plot, time.clone())?;
     heading_rates(&panels[2], plot, time)?;
@@ -243,7 +251,7 @@ fn heading_rates<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::super::{draw, tracks::layer_colour, RunPlot, MAP_PX, SERIES_PX};
-    use hcas_core::metrics::{MetricsAccumulator, TruthFrame, UavSample};
+    use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame, UavSample};
     use hcas_core::path::ClosedPath;
     use hcas_core::{Layer, UavState};
     use nalgebra::Point2;
@@ -272,10 +280,9 @@ mod tests {
         assert_eq!(super::tick(499.6, 0), "500");
     }
 
-    #[test]
-    fn the_layer_panel_colours_each_step_by_the_layer_in_command() {
-        // Two UAVs 1 km apart fly 100 steps east: tracking for steps 1–50, then the
-        // DMPC in command.
+    /// Two UAVs 1 km apart fly 100 steps east: tracking for steps 1–50, then the DMPC
+    /// in command. Their paths, frames and metrics.
+    fn two_uavs() -> ([ClosedPath; 2], Vec<TruthFrame>, RunMetrics) {
         let square = |y: f64| {
             let v = [
                 (-500.0, y),
@@ -303,16 +310,48 @@ mod tests {
         let mut acc = MetricsAccumulator::new(30.0, 0.1, paths.to_vec());
         frames.iter().for_each(|f| acc.add(f));
         let metrics = acc.finish();
-        let plot = RunPlot {
+        (paths, frames, metrics)
+    }
+
+    fn plot<'a>(
+        paths: &'a [ClosedPath; 2],
+        frames: &'a [TruthFrame],
+        metrics: &'a RunMetrics,
+    ) -> RunPlot<'a> {
+        RunPlot {
             name: "two",
             arena: None,
             paths: vec![(1, &paths[0]), (2, &paths[1])],
-            frames: &frames,
-            metrics: &metrics,
+            frames,
+            metrics,
             period_s: 0.1,
             radius_safe_m: 30.0,
             max_heading_rate_rad_s: Some(0.6),
-        };
+        }
+    }
+
+    #[test]
+    fn a_period_or_radius_with_no_axis_to_draw_is_an_error() {
+        let (paths, frames, metrics) = two_uavs();
+        let mut buffer = vec![0u8; 3 * ((MAP_PX + SERIES_PX) * MAP_PX) as usize];
+        super::super::register_font().unwrap();
+        for (period_s, radius_safe_m) in [(1e307, 30.0), (0.1, 1e308), (0.1, 0.0)] {
+            let p = RunPlot {
+                period_s,
+                radius_safe_m,
+                ..plot(&paths, &frames, &metrics)
+            };
+            let area = BitMapBackend::with_buffer(&mut buffer, (MAP_PX + SERIES_PX, MAP_PX))
+                .into_drawing_area();
+            let e = draw(area, &p).unwrap_err().to_string();
+            assert!(e.contains("no time axis or distance axis"), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_layer_panel_colours_each_step_by_the_layer_in_command() {
+        let (paths, frames, metrics) = two_uavs();
+        let plot = plot(&paths, &frames, &metrics);
         super::super::register_font().unwrap();
         let mut buffer = vec![0u8; 3 * ((MAP_PX + SERIES_PX) * MAP_PX) as usize];
         draw(
