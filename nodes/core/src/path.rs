@@ -7,8 +7,8 @@
 //! point lies to the LEFT of the path direction.
 
 use nalgebra::{Point2, Vector2};
-use parry2d_f64::query::PointQueryWithLocation;
-use parry2d_f64::shape::{Polyline, SegmentPointLocation};
+use parry2d_f64::query::{PointProjection, PointQueryWithLocation};
+use parry2d_f64::shape::{CompositeShapeRef, Polyline, SegmentPointLocation};
 
 use crate::angle::wrap_angle;
 
@@ -289,6 +289,34 @@ impl ClosedPath {
             };
         }
         let (proj, (segment, location)) = self.shape.project_local_point_and_get_location(p, false);
+        self.projection(p, &proj, segment, location)
+    }
+
+    /// [`Self::project`] for a `p` known to lie near `near`, a point of the path
+    /// (the projection of a point a step earlier, say): the same answer, found
+    /// faster because no part of the path farther from `p` than `near` is
+    /// searched.
+    pub fn project_near(&self, p: &Point2<f64>, near: &Point2<f64>) -> Projection {
+        if !(p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M) {
+            return self.project(p);
+        }
+        // Widened so that round-off cannot exclude `near`'s own segment; the
+        // search keeps the first closest segment it meets, as the unbounded one.
+        let bound_m = (p - near).norm() * (1.0 + 1e-9) + 1e-9;
+        match CompositeShapeRef(&self.shape).project_local_point_and_get_location(p, bound_m, false)
+        {
+            Some((segment, (proj, location))) => self.projection(p, &proj, segment, location),
+            None => self.project(p),
+        }
+    }
+
+    fn projection(
+        &self,
+        p: &Point2<f64>,
+        proj: &PointProjection,
+        segment: u32,
+        location: SegmentPointLocation,
+    ) -> Projection {
         let i = segment as usize;
         let t = match location {
             SegmentPointLocation::OnVertex(0) => 0.0,
@@ -337,6 +365,56 @@ impl ClosedPath {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn projecting_near_a_known_point_gives_the_unbounded_projection() {
+        // A rounded triangle and a hairpin (two legs 40 m apart, so the closest
+        // point jumps between legs), sampled over a grid around them; `near` is
+        // the projection of the previous grid point, the UAV's last projection or
+        // any point of the path: the answer must not depend on it.
+        let triangle = ClosedPath::rounded_polygon(
+            &[
+                Point2::new(0.0, 0.0),
+                Point2::new(500.0, 0.0),
+                Point2::new(250.0, 430.0),
+            ],
+            60.0,
+            1.9,
+        )
+        .unwrap();
+        let hairpin = ClosedPath::rounded_polygon(
+            &[
+                Point2::new(0.0, 0.0),
+                Point2::new(600.0, 0.0),
+                Point2::new(600.0, 40.0),
+                Point2::new(0.0, 40.0),
+            ],
+            15.0,
+            1.9,
+        )
+        .unwrap();
+        for path in [&triangle, &hairpin] {
+            let mut near = path.points[0];
+            let mut compared = 0;
+            for i in -30..=70 {
+                for j in -20..=60 {
+                    let p = Point2::new(i as f64 * 9.7 - 30.0, j as f64 * 8.3 - 40.0);
+                    let exact = path.project(&p);
+                    assert_eq!(path.project_near(&p, &near), exact, "{p} near {near}");
+                    assert_eq!(path.project_near(&p, &exact.point), exact, "{p}");
+                    near = exact.point;
+                    compared += 1;
+                }
+            }
+            assert_eq!(compared, 101 * 81);
+        }
+        // Outside the coordinate range: the same NaN answer as `project`.
+        let far = Point2::new(f64::INFINITY, 0.0);
+        assert!(triangle
+            .project_near(&far, &triangle.points[3])
+            .cross_track_m
+            .is_nan());
+    }
 
     #[test]
     fn more_samples_than_a_message_carries_are_an_error_before_any_allocation() {

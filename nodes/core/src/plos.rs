@@ -29,7 +29,7 @@ use std::f64::consts::FRAC_PI_4;
 
 use crate::kinematics::{UavState, VehicleParams};
 use crate::params::{ParamError, ParamSet};
-use crate::path::ClosedPath;
+use crate::path::{ClosedPath, Projection};
 
 /// PLOS gains (parameters `plos.*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,7 +79,23 @@ pub fn heading_rate(
     gains: &PlosParams,
     vehicle: &VehicleParams,
 ) -> f64 {
-    let proj = path.project(&state.position());
+    heading_rate_from(
+        state,
+        &path.project(&state.position()),
+        path,
+        gains,
+        vehicle,
+    )
+}
+
+/// [`heading_rate`] with the state's projection onto the path already known.
+fn heading_rate_from(
+    state: &UavState,
+    proj: &Projection,
+    path: &ClosedPath,
+    gains: &PlosParams,
+    vehicle: &VehicleParams,
+) -> f64 {
     let target = path.point_at(proj.s_m + gains.lookahead_m);
     let los = (target.y - state.y).atan2(target.x - state.x);
     let error = crate::angle::wrap_angle(los - state.heading);
@@ -100,11 +116,16 @@ pub fn track(
     let mut predicted = Vec::with_capacity(steps);
     let mut controls = Vec::with_capacity(steps);
     let mut s = *state;
-    for _ in 0..steps {
-        let u = heading_rate(&s, path, gains, vehicle);
+    let mut proj = path.project(&s.position());
+    for step in 0..steps {
+        let u = heading_rate_from(&s, &proj, path, gains, vehicle);
         s = vehicle.step(&s, u);
         controls.push(u);
         predicted.push(s);
+        if step + 1 < steps {
+            // One step moves the UAV V·T: its new closest point is found near the last.
+            proj = path.project_near(&s.position(), &proj.point);
+        }
     }
     TrackCommand {
         heading_rate_rad_s: controls[0],

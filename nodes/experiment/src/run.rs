@@ -11,7 +11,7 @@ use hcas_stack::Policy;
 
 use hcas_stack::fleet_params::FleetParams;
 use hcas_stack::sim::{SimStage, UavObservation};
-use hcas_stack::stack::{neighbour_range_m, StackInputs, StackOutputs, UavStack};
+use hcas_stack::stack::{neighbour_range_m, own_intent, StackInputs, StackOutputs, UavStack};
 use nalgebra::Point2;
 use rayon::prelude::*;
 
@@ -120,6 +120,7 @@ pub struct RunOutput {
 /// (`Intent::position_at(k)`), for each UAV's neighbour set.
 struct Neighbours<'a> {
     intents: &'a [Intent],
+    step: u64,
     positions: Vec<Point2<f64>>,
     grid: Grid,
 }
@@ -131,31 +132,41 @@ impl<'a> Neighbours<'a> {
         let grid = Grid::new(positions.iter().copied(), widest_m);
         Self {
             intents,
+            step,
             positions,
             grid,
         }
     }
 
-    /// What UAV `own_id` at `own` reads of `/fleet/intent`: its own intent and every
-    /// one within `range_m` (or with a non-finite position), in fleet order. By
+    /// What UAV `own_id`, the `index`-th of the fleet, at `own` reads of
+    /// `/fleet/intent`: its own intent stamped k − 1 ([`own_intent`]) and the others
+    /// within `range_m` (or with a non-finite position), in fleet order. By
     /// [`neighbour_range_m`] the intents left out change none of its layers.
     fn near(
         &self,
+        index: usize,
         own_id: u32,
         own: &UavState,
         range_m: f64,
         scratch: &mut Vec<usize>,
-    ) -> Vec<Intent> {
+    ) -> (Option<&'a Intent>, Vec<Intent>) {
+        // The intents are the fleet's of the last step, in fleet order: the UAV's
+        // own is at its index (searched for otherwise, as a node would).
+        let own_intent = match self.intents.get(index) {
+            Some(i) if i.uav_id == own_id && i.step + 1 == self.step => Some(i),
+            _ => own_intent(self.intents, own_id, self.step),
+        };
         let own = own.position();
         self.grid.candidates(&own, range_m, scratch);
-        scratch
+        let others = scratch
             .iter()
             .filter(|&&i| {
                 let distance_m = (self.positions[i] - own).norm();
-                self.intents[i].uav_id == own_id || distance_m <= range_m || distance_m.is_nan()
+                self.intents[i].uav_id != own_id && (distance_m <= range_m || distance_m.is_nan())
             })
             .map(|&i| self.intents[i].clone())
-            .collect()
+            .collect();
+        (own_intent, others)
     }
 }
 
@@ -247,14 +258,16 @@ pub fn run_observed(
             .par_iter_mut()
             .zip(&observations)
             .zip(&ranges_m)
-            .map_init(Vec::new, |near, ((stack, uav), &range_m)| {
-                let intents = neighbours.near(stack.id, &uav.state, range_m, near);
+            .enumerate()
+            .map_init(Vec::new, |near, (i, ((stack, uav), &range_m))| {
+                let (own, others) = neighbours.near(i, stack.id, &uav.state, range_m, near);
                 stack.step(&StackInputs {
                     step: k,
                     state: &uav.state,
                     last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
                     detections: &uav.detections,
-                    intents: &intents,
+                    own_intent: own,
+                    neighbour_intents: &others,
                 })
             })
             .collect();

@@ -18,7 +18,7 @@ use hcas_experiment::run::stacks;
 use hcas_experiment::{run, RunConfig, RunOutput};
 use hcas_sensing_sim::SensingModel;
 use hcas_stack::sim::SimStage;
-use hcas_stack::stack::StackInputs;
+use hcas_stack::stack::{neighbour_intents, own_intent, StackInputs};
 use hcas_stack::{FleetParams, Policy};
 
 const STEPS: u64 = 600;
@@ -68,7 +68,8 @@ fn brute_force(scenario: &Scenario, params: &FleetParams, config: &RunConfig) ->
                 state: &uav.state,
                 last_heading_rate_rad_s: uav.last_heading_rate_rad_s,
                 detections: &detections,
-                intents: &intents,
+                own_intent: own_intent(&intents, stack.id, k),
+                neighbour_intents: &neighbour_intents(&intents, stack.id),
             });
             commands.push(out.decision.command.heading_rate_rad_s);
             layers[i] = out.decision.command.layer;

@@ -22,7 +22,7 @@ use hcas_core::intent::Intent;
 use hcas_core::params::ParamFile;
 use hcas_core::path::ClosedPath;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState, VehicleParams};
-use hcas_stack::stack::{StackInputs, UavStack};
+use hcas_stack::stack::{neighbour_intents, own_intent, StackInputs, UavStack};
 use hcas_stack::{FleetParams, Policy};
 use nalgebra::{Point2, Vector2};
 
@@ -172,7 +172,8 @@ fn fly(e: &Encounter, policy: Policy) -> Outcome {
                 state: &states[i],
                 last_heading_rate_rad_s: last_u[i],
                 detections: &detections,
-                intents: &intents,
+                own_intent: own_intent(&intents, stack.id, k),
+                neighbour_intents: &neighbour_intents(&intents, stack.id),
             });
             let u = o.decision.command.heading_rate_rad_s;
             out.finite &= u.is_finite();

@@ -34,7 +34,7 @@ pub fn neighbour_intents(intents: &[Intent], own_id: u32) -> Vec<Intent> {
 
 /// The UAV's own intent stamped k−1 among `intents`, if it came: the plan in force
 /// at step k (`predicted[0]` is now, `controls[0]` the command applied at k−1).
-fn own_intent(intents: &[Intent], own_id: u32, step: u64) -> Option<&Intent> {
+pub fn own_intent(intents: &[Intent], own_id: u32, step: u64) -> Option<&Intent> {
     intents
         .iter()
         .find(|i| i.uav_id == own_id && i.step + 1 == step)
@@ -150,10 +150,26 @@ impl DetectorStage {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> ConflictStatus {
-        let detections = &self.memory.update(step, detections);
         let others = neighbour_intents(intents, self.id);
-        let own_plan = own_intent(intents, self.id, step)
-            .map_or(&[][..], |i| i.predicted.get(1..).unwrap_or(&[]));
+        let own = own_intent(intents, self.id, step);
+        self.step_split(step, state, track, reference, own, &others, detections)
+    }
+
+    /// [`Self::step`] with `/fleet/intent` already split into the UAV's own intent
+    /// stamped k−1 ([`own_intent`]) and the others' ([`neighbour_intents`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_split(
+        &mut self,
+        step: u64,
+        state: &UavState,
+        track: &LayerCommand,
+        reference: &ClosedPath,
+        own: Option<&Intent>,
+        others: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> ConflictStatus {
+        let detections = &self.memory.update(step, detections);
+        let own_plan = own.map_or(&[][..], |i| i.predicted.get(1..).unwrap_or(&[]));
         detect(
             &DetectorInputs {
                 step,
@@ -162,7 +178,7 @@ impl DetectorStage {
                 own_predicted: &track.predicted,
                 own_plan,
                 reference,
-                intents: &others,
+                intents: others,
                 detections,
             },
             &self.params,
@@ -214,18 +230,42 @@ impl DmpcStage {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> LayerCommand {
+        let others = neighbour_intents(intents, self.id);
+        self.step_split(
+            step,
+            state,
+            last_heading_rate_rad_s,
+            status,
+            reference,
+            &others,
+            detections,
+        )
+    }
+
+    /// [`Self::step`] with the other UAVs' intents already picked out of
+    /// `/fleet/intent` ([`neighbour_intents`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_split(
+        &mut self,
+        step: u64,
+        state: &UavState,
+        last_heading_rate_rad_s: f64,
+        status: &ConflictStatus,
+        reference: &ClosedPath,
+        others: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> LayerCommand {
         let detections = &self.memory.update(step, detections);
         if !(status.any() && self.enabled) {
             self.dmpc.reset();
             return LayerCommand::idle(Layer::Dmpc);
         }
-        let others = neighbour_intents(intents, self.id);
         let out = self.dmpc.solve(&DmpcInputs {
             step,
             state: *state,
             applied_input_rad_s: last_heading_rate_rad_s,
             reference,
-            neighbours: &others,
+            neighbours: others,
             obstacles: detections,
         });
         LayerCommand {
@@ -276,15 +316,30 @@ impl ReactiveStage {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> LayerCommand {
-        let detections = &self.memory.update(step, detections);
         let others = neighbour_intents(intents, self.id);
-        let previous = own_intent(intents, self.id, step).and_then(|i| i.controls.first().copied());
+        let own = own_intent(intents, self.id, step);
+        self.step_split(step, state, status, own, &others, detections)
+    }
+
+    /// [`Self::step`] with `/fleet/intent` already split into the UAV's own intent
+    /// stamped k−1 ([`own_intent`]) and the others' ([`neighbour_intents`]).
+    pub fn step_split(
+        &mut self,
+        step: u64,
+        state: &UavState,
+        status: &ConflictStatus,
+        own: Option<&Intent>,
+        others: &[Intent],
+        detections: &[ObjectSnapshot],
+    ) -> LayerCommand {
+        let detections = &self.memory.update(step, detections);
+        let previous = own.and_then(|i| i.controls.first().copied());
         let r = hcas_reactive_guard::command(
             step,
             state,
             previous,
             status,
-            &others,
+            others,
             detections,
             &self.params,
             &self.vehicle,
@@ -366,8 +421,11 @@ pub struct StackInputs<'a> {
     pub last_heading_rate_rad_s: f64,
     /// `/uav<i>/detections` at k.
     pub detections: &'a [ObjectSnapshot],
-    /// `/fleet/intent` stamped k−1 (every UAV's, its own included).
-    pub intents: &'a [Intent],
+    /// `/fleet/intent` stamped k−1: the UAV's own, if it came ([`own_intent`]) …
+    pub own_intent: Option<&'a Intent>,
+    /// … and the other UAVs' ([`neighbour_intents`]; a caller may leave out those
+    /// beyond [`neighbour_range_m`]).
+    pub neighbour_intents: &'a [Intent],
 }
 
 /// What a UAV's nodes publish at step k.
@@ -456,26 +514,28 @@ impl UavStack {
         let k = inputs.step;
         let planned = self.planner.step(inputs.state, inputs.detections);
         let reference = self.planner.reference();
-        let status = self.detector.step(
+        let (own, others) = (inputs.own_intent, inputs.neighbour_intents);
+        let status = self.detector.step_split(
             k,
             inputs.state,
             &planned.track,
             reference,
-            inputs.intents,
+            own,
+            others,
             inputs.detections,
         );
-        let dmpc = self.dmpc.step(
+        let dmpc = self.dmpc.step_split(
             k,
             inputs.state,
             inputs.last_heading_rate_rad_s,
             &status,
             reference,
-            inputs.intents,
+            others,
             inputs.detections,
         );
         let reactive =
             self.reactive
-                .step(k, inputs.state, &status, inputs.intents, inputs.detections);
+                .step_split(k, inputs.state, &status, own, others, inputs.detections);
         let (decision, intent) = self.arbiter.step(
             k,
             inputs.state,
