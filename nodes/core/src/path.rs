@@ -6,6 +6,8 @@
 //! [`ClosedPath::length_m`]. The signed cross-track error is positive when the
 //! point lies to the LEFT of the path direction.
 
+use std::sync::Arc;
+
 use nalgebra::{Point2, Vector2};
 use parry2d_f64::query::{PointProjection, PointQueryWithLocation};
 use parry2d_f64::shape::{CompositeShapeRef, Polyline, SegmentPointLocation};
@@ -90,13 +92,15 @@ pub struct Projection {
     pub cross_track_m: f64,
 }
 
-/// A closed path sampled uniformly in arc length.
+/// A closed path sampled uniformly in arc length. Cloning is cheap: the samples and
+/// their BVH are shared (a fleet's paths are held by the world, the metrics and each
+/// UAV's planner).
 #[derive(Debug, Clone)]
 pub struct ClosedPath {
-    points: Vec<Point2<f64>>,
     spacing_m: f64,
     length_m: f64,
-    shape: Polyline,
+    /// The samples (its vertices, in order) and their segments' BVH.
+    shape: Arc<Polyline>,
 }
 
 impl ClosedPath {
@@ -227,10 +231,10 @@ impl ClosedPath {
     fn from_samples(points: Vec<Point2<f64>>, spacing_m: f64) -> Self {
         let n = points.len() as u32;
         let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
-        let shape = Polyline::new(points.clone(), Some(indices));
+        let length_m = spacing_m * points.len() as f64;
+        let shape = Arc::new(Polyline::new(points, Some(indices)));
         Self {
-            length_m: spacing_m * points.len() as f64,
-            points,
+            length_m,
             spacing_m,
             shape,
         }
@@ -238,7 +242,7 @@ impl ClosedPath {
 
     /// Samples, uniformly `spacing_m` apart along the curve.
     pub fn points(&self) -> &[Point2<f64>] {
-        &self.points
+        self.shape.vertices()
     }
 
     pub fn spacing_m(&self) -> f64 {
@@ -253,8 +257,8 @@ impl ClosedPath {
     /// Point at arc length `s_m` (wrapped onto the lap).
     pub fn point_at(&self, s_m: f64) -> Point2<f64> {
         let (i, t) = self.segment_at(s_m);
-        let a = self.points[i];
-        let b = self.points[(i + 1) % self.points.len()];
+        let a = self.points()[i];
+        let b = self.points()[(i + 1) % self.points().len()];
         a + (b - a) * t
     }
 
@@ -265,14 +269,14 @@ impl ClosedPath {
     }
 
     fn segment_heading(&self, i: usize) -> f64 {
-        let d = self.points[(i + 1) % self.points.len()] - self.points[i];
+        let d = self.points()[(i + 1) % self.points().len()] - self.points()[i];
         wrap_angle(d.y.atan2(d.x))
     }
 
     fn segment_at(&self, s_m: f64) -> (usize, f64) {
         let s = s_m.rem_euclid(self.length_m);
         let x = s / self.spacing_m;
-        let i = (x.floor() as usize).min(self.points.len() - 1);
+        let i = (x.floor() as usize).min(self.points().len() - 1);
         (i, x - i as f64)
     }
 
@@ -283,7 +287,7 @@ impl ClosedPath {
         if !(p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M) {
             return Projection {
                 s_m: 0.0,
-                point: self.points[0],
+                point: self.points()[0],
                 heading_rad: self.segment_heading(0),
                 cross_track_m: f64::NAN,
             };
@@ -303,7 +307,8 @@ impl ClosedPath {
         // Widened so that round-off cannot exclude `near`'s own segment; the
         // search keeps the first closest segment it meets, as the unbounded one.
         let bound_m = (p - near).norm() * (1.0 + 1e-9) + 1e-9;
-        match CompositeShapeRef(&self.shape).project_local_point_and_get_location(p, bound_m, false)
+        match CompositeShapeRef(&*self.shape)
+            .project_local_point_and_get_location(p, bound_m, false)
         {
             Some((segment, (proj, location))) => self.projection(p, &proj, segment, location),
             None => self.project(p),
@@ -340,7 +345,7 @@ impl ClosedPath {
     /// Beyond one lap the samples repeat: at most one lap is searched.
     pub fn closest_ahead(&self, from_s_m: f64, length_m: f64, p: &Point2<f64>) -> (f64, f64) {
         let samples = (length_m / self.spacing_m).ceil();
-        let lap = self.points.len();
+        let lap = self.points().len();
         let samples = if samples > lap as f64 {
             lap
         } else {
@@ -366,13 +371,9 @@ impl ClosedPath {
 #[cfg(test)]
 mod tests {
 
-    #[test]
-    fn projecting_near_a_known_point_gives_the_unbounded_projection() {
-        // A rounded triangle and a hairpin (two legs 40 m apart, so the closest
-        // point jumps between legs), sampled over a grid around them; `near` is
-        // the projection of the previous grid point, the UAV's last projection or
-        // any point of the path: the answer must not depend on it.
-        let triangle = ClosedPath::rounded_polygon(
+    /// A 500 m triangle with corners rounded at 60 m, sampled at V·T.
+    fn rounded_triangle() -> ClosedPath {
+        ClosedPath::rounded_polygon(
             &[
                 Point2::new(0.0, 0.0),
                 Point2::new(500.0, 0.0),
@@ -381,7 +382,30 @@ mod tests {
             60.0,
             1.9,
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn clones_share_the_samples_and_answer_alike() {
+        let p = rounded_triangle();
+        let c = p.clone();
+        // A fleet's paths are held three times (world, metrics, planner): one copy.
+        assert!(std::ptr::eq(p.points().as_ptr(), c.points().as_ptr()));
+        let q = Point2::new(260.0, -35.0);
+        assert_eq!(c.project(&q), p.project(&q));
+        assert_eq!(
+            (c.length_m(), c.points().len()),
+            (p.length_m(), p.points().len())
+        );
+    }
+
+    #[test]
+    fn projecting_near_a_known_point_gives_the_unbounded_projection() {
+        // A rounded triangle and a hairpin (two legs 40 m apart, so the closest
+        // point jumps between legs), sampled over a grid around them; `near` is
+        // the projection of the previous grid point, the UAV's last projection or
+        // any point of the path: the answer must not depend on it.
+        let triangle = rounded_triangle();
         let hairpin = ClosedPath::rounded_polygon(
             &[
                 Point2::new(0.0, 0.0),
@@ -394,7 +418,7 @@ mod tests {
         )
         .unwrap();
         for path in [&triangle, &hairpin] {
-            let mut near = path.points[0];
+            let mut near = path.points()[0];
             let mut compared = 0;
             for i in -30..=70 {
                 for j in -20..=60 {
@@ -411,7 +435,7 @@ mod tests {
         // Outside the coordinate range: the same NaN answer as `project`.
         let far = Point2::new(f64::INFINITY, 0.0);
         assert!(triangle
-            .project_near(&far, &triangle.points[3])
+            .project_near(&far, &triangle.points()[3])
             .cross_track_m
             .is_nan());
     }
