@@ -61,6 +61,12 @@ pub const MAX_ABS_COORDINATE_M: f64 = 1.0e7;
 /// library, which then panics indexing its bins.
 pub const MIN_ABS_COORDINATE_M: f64 = 1.0e-290;
 
+/// Whether the geometry library can project `p` onto a path: finite and within
+/// [`MAX_ABS_COORDINATE_M`] (it panics on others).
+fn queryable(p: &Point2<f64>) -> bool {
+    p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M
+}
+
 /// The first point that is not finite, lies beyond [`MAX_ABS_COORDINATE_M`] or has a
 /// coordinate below [`MIN_ABS_COORDINATE_M`] other than 0: what the geometry library
 /// cannot build a polyline of.
@@ -284,7 +290,7 @@ impl ClosedPath {
     /// [`MAX_ABS_COORDINATE_M`], has no closest point: its projection is the first
     /// sample with a NaN cross-track offset (the geometry library would panic on it).
     pub fn project(&self, p: &Point2<f64>) -> Projection {
-        if !(p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M) {
+        if !queryable(p) {
             return Projection {
                 s_m: 0.0,
                 point: self.points()[0],
@@ -301,15 +307,16 @@ impl ClosedPath {
     /// faster because no part of the path farther from `p` than `near` is
     /// searched.
     pub fn project_near(&self, p: &Point2<f64>, near: &Point2<f64>) -> Projection {
-        if !(p.x.abs() <= MAX_ABS_COORDINATE_M && p.y.abs() <= MAX_ABS_COORDINATE_M) {
-            return self.project(p);
-        }
         // Widened so that round-off cannot exclude `near`'s own segment; the
         // search keeps the first closest segment it meets, as the unbounded one.
         let bound_m = (p - near).norm() * (1.0 + 1e-9) + 1e-9;
-        match CompositeShapeRef(&*self.shape)
-            .project_local_point_and_get_location(p, bound_m, false)
-        {
+        let found = queryable(p)
+            .then(|| {
+                CompositeShapeRef(&*self.shape)
+                    .project_local_point_and_get_location(p, bound_m, false)
+            })
+            .flatten();
+        match found {
             Some((segment, (proj, location))) => self.projection(p, &proj, segment, location),
             None => self.project(p),
         }

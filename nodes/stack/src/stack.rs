@@ -230,7 +230,12 @@ impl DmpcStage {
         intents: &[Intent],
         detections: &[ObjectSnapshot],
     ) -> LayerCommand {
-        let others = neighbour_intents(intents, self.id);
+        // An idle step reads no intents: copy them only for a solve.
+        let others = if self.engaged(status) {
+            neighbour_intents(intents, self.id)
+        } else {
+            Vec::new()
+        };
         self.step_split(
             step,
             state,
@@ -240,6 +245,12 @@ impl DmpcStage {
             &others,
             detections,
         )
+    }
+
+    /// Whether the layer solves at a step with `status`: a conflict is flagged and
+    /// the policy has a middle layer.
+    fn engaged(&self, status: &ConflictStatus) -> bool {
+        status.any() && self.enabled
     }
 
     /// [`Self::step`] with the other UAVs' intents already picked out of
@@ -256,7 +267,7 @@ impl DmpcStage {
         detections: &[ObjectSnapshot],
     ) -> LayerCommand {
         let detections = &self.memory.update(step, detections);
-        if !(status.any() && self.enabled) {
+        if !self.engaged(status) {
             self.dmpc.reset();
             return LayerCommand::idle(Layer::Dmpc);
         }
