@@ -174,6 +174,8 @@ pub struct LaunchArgs {
     pub bag: BagArgs,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub foxglove: FoxgloveArgs,
     /// ROS arguments for every node, after `--ros-args` (e.g. `--ros-args -r
     /// arbiter:cmd/reactive:=cmd/reactive_alt`).
     #[arg(last = true, allow_hyphen_values = true)]
@@ -252,9 +254,11 @@ pub struct ReplayArgs {
     /// Discover peers on every network interface instead of loopback only.
     #[arg(long)]
     pub network: bool,
+    #[command(flatten)]
+    pub foxglove: FoxgloveArgs,
     /// Check this node's layer instead (path_planner, conflict_detector,
     /// dmpc_controller, reactive_guard, arbiter): no DDS.
-    #[arg(long, value_name = "NODE", value_parser = parse_replay_node)]
+    #[arg(long, value_name = "NODE", value_parser = parse_replay_node, conflicts_with = "foxglove")]
     pub node: Option<hcas_ros_nodes::NodeKind>,
     /// The UAV whose node `--node` checks.
     #[arg(long)]
@@ -278,6 +282,45 @@ pub struct RunArgs {
     pub steps: Option<u64>,
 }
 
+/// The run live in Foxglove.
+#[derive(Args)]
+pub struct FoxgloveArgs {
+    /// Serve the run live over the Foxglove WebSocket protocol on ADDR (`--foxglove=host:port`;
+    /// port 0 picks a free one), every topic with its ros2msg schema: open
+    /// `ws://ADDR` in the Foxglove app ("Open connection", Foxglove WebSocket) [ADDR:
+    /// 127.0.0.1:8765].
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = "127.0.0.1:8765", value_parser = parse_socket_addr)]
+    pub foxglove: Option<std::net::SocketAddr>,
+}
+
+impl FoxgloveArgs {
+    /// The server, if asked for; its URL is printed on stderr.
+    pub fn start(&self, name: &str) -> anyhow::Result<Option<hcas_live::LiveServer>> {
+        let Some(addr) = self.foxglove else {
+            return Ok(None);
+        };
+        let server = hcas_live::LiveServer::start(addr, name)?;
+        eprintln!("Foxglove WebSocket server on {}", server.url());
+        Ok(Some(server))
+    }
+}
+
+fn parse_socket_addr(s: &str) -> Result<std::net::SocketAddr, String> {
+    s.parse()
+        .map_err(|_| format!("expected an address host:port such as 127.0.0.1:8765, found {s:?}"))
+}
+
+/// `--rate`: a speed factor in [`hcas_ros_nodes::replay::MIN_RATE`, `MAX_RATE`].
+fn parse_rate(s: &str) -> Result<f64, String> {
+    use hcas_ros_nodes::replay::{MAX_RATE, MIN_RATE};
+    match s.parse::<f64>() {
+        Ok(r) if (MIN_RATE..=MAX_RATE).contains(&r) => Ok(r),
+        _ => Err(format!(
+            "expected a speed factor in [{MIN_RATE}, {MAX_RATE}], found {s:?}"
+        )),
+    }
+}
+
 #[derive(Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
@@ -296,6 +339,12 @@ pub struct SimulateArgs {
     pub bag: BagArgs,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub foxglove: FoxgloveArgs,
+    /// Pace the run at this many times real time, in [0.001, 1000], so that a live
+    /// view can follow it [default: as fast as it runs; 1 with `--foxglove`].
+    #[arg(long, value_parser = parse_rate)]
+    pub rate: Option<f64>,
 }
 
 #[derive(Args)]

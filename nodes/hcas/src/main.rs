@@ -5,7 +5,7 @@ mod cli;
 mod commands;
 mod drawing;
 mod inputs;
-mod sim_bag;
+mod sim_record;
 
 use std::process::ExitCode;
 

@@ -37,6 +37,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -363,20 +364,52 @@ pub fn start_recorded_with(
     filter: &TopicFilter,
     options: BagOptions,
 ) -> Result<Launch> {
+    start_observed(cfg, Some((bag_dir, filter, options)), None)
+}
+
+/// [`start`] with the recorder writing a bag (`bag`: its folder, topic selection and
+/// options) and/or serving every topic live (`live`); with neither, [`start`].
+pub fn start_observed(
+    cfg: &LaunchConfig,
+    bag: Option<(&Path, &TopicFilter, BagOptions)>,
+    live: Option<Arc<hcas_live::LiveServer>>,
+) -> Result<Launch> {
+    if bag.is_none() && live.is_none() {
+        return start(cfg);
+    }
     let (signals, spec, fleet) = prepare(cfg)?;
     let info = run_info(cfg, &spec, &fleet);
-    let mut rc = RecorderConfig::fleet(
-        BagTarget::Dir {
-            dir: bag_dir.to_path_buf(),
+    let target = match bag {
+        Some((dir, _, _)) => BagTarget::Dir {
+            dir: dir.to_path_buf(),
             scenario: info.scenario.clone(),
             seed: info.seed,
         },
-        info.clone(),
-        &info.uav_ids,
-    );
+        None => BagTarget::None,
+    };
+    let mut rc = RecorderConfig::fleet(target, info.clone(), &info.uav_ids);
     // The simulator waits `stepping.timeout_s` for the recorder: a topic without a
     // publisher (a node skipped and not replaced) delays recording half of that.
-    rc.topics = filter.select(rc.topics)?;
+    let (filter, options) = match bag {
+        Some((_, filter, options)) => (filter.clone(), options),
+        None => (TopicFilter::default(), BagOptions::default()),
+    };
+    rc.topics = if live.is_some() {
+        // Served live: every topic; in the bag, those the filter keeps.
+        let kept: std::collections::HashSet<String> = filter
+            .select(rc.topics.clone())?
+            .into_iter()
+            .map(|t| t.topic)
+            .collect();
+        let mut all = rc.topics;
+        for t in &mut all {
+            t.in_bag = bag.is_some() && kept.contains(&t.topic);
+        }
+        all
+    } else {
+        filter.select(rc.topics)?
+    };
+    rc.live = live;
     rc.options = options;
     rc.wait_timeout = Duration::from_secs_f64(fleet.stepping.timeout_s / 2.0);
     rc.domain_id = cfg.domain_id;
@@ -479,7 +512,7 @@ impl Launch {
 
     /// The bag this launch records into ([`start_recorded`]).
     pub fn bag_path(&self) -> Option<&Path> {
-        self.recorder.as_ref().map(|r| r.path())
+        self.recorder.as_ref().and_then(|r| r.path())
     }
 
     /// [`Launch::wait`], then finishes the bag of a recorded launch (also when the
@@ -492,14 +525,14 @@ impl Launch {
         let outcome = self.wait_inner(progress).await;
         let bag = match self.recorder.take() {
             Some(r) => {
-                let path = r.path().to_path_buf();
+                let what = r.path().map_or("stop the live recorder".to_string(), |p| {
+                    format!("finish the bag {}", p.display())
+                });
                 match r.finish().await {
-                    Ok(s) => Some(s),
-                    Err(e) if outcome.is_ok() => {
-                        return Err(e.context(format!("finish the bag {}", path.display())))
-                    }
+                    Ok(s) => s,
+                    Err(e) if outcome.is_ok() => return Err(e.context(what)),
                     Err(e) => {
-                        tracing::error!("finish the bag {}: {e:#}", path.display());
+                        tracing::error!("{what}: {e:#}");
                         None
                     }
                 }

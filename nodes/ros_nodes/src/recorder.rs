@@ -39,6 +39,11 @@
 //! - **Stop**: [`Recorder::finish`] keeps receiving until the topics are quiet
 //!   ([`QUIET`]) and finishes the file (summary, indexes, footer); a topic that had not
 //!   reached an announced end is logged by name.
+//! - **Live** ([`RecorderConfig::live`]): every message is also served to Foxglove
+//!   clients ([`hcas_live`]), with its sim time as log time and the newest sim time as
+//!   the server's clock; topics with [`RecordTopic::in_bag`] `false` are served but
+//!   not written (`/viz`, left out of the bag by default), and with
+//!   [`BagTarget::None`] the recorder writes no bag at all.
 
 use std::collections::HashMap;
 use std::hash::Hash;
@@ -115,6 +120,8 @@ pub struct RecordTopic {
     /// Its publishers publish every step, so the end handshake waits for the run's
     /// last step on it (not so `/diagnostics`, published when counts change).
     pub per_step: bool,
+    /// Written to the bag; `false`: only served live.
+    pub in_bag: bool,
 }
 
 impl RecordTopic {
@@ -125,6 +132,7 @@ impl RecordTopic {
             type_name: o.type_name,
             offered: QosDescription::reliable(o.depth.of(fleet_len) as u64),
             per_step: true,
+            in_bag: true,
         }
     }
 
@@ -135,6 +143,7 @@ impl RecordTopic {
             type_name: <DiagnosticArray as RosMessage>::TYPE_NAME,
             offered: QosDescription::reliable(topics::DEPTH as u64),
             per_step: false,
+            in_bag: true,
         }
     }
 }
@@ -182,6 +191,8 @@ pub enum BagTarget {
     },
     /// This file (created or truncated).
     File(PathBuf),
+    /// No bag: the recorder only serves the run live ([`RecorderConfig::live`]).
+    None,
 }
 
 /// The topics of the handshake with the simulator (`std_msgs/Header`, the sim time in
@@ -220,6 +231,8 @@ pub struct RecorderConfig {
     /// Longest wait for the topics' publishers before subscribing `handshake`.
     pub wait_timeout: Duration,
     pub options: BagOptions,
+    /// Also serve every topic to Foxglove clients.
+    pub live: Option<Arc<hcas_live::LiveServer>>,
 }
 
 impl RecorderConfig {
@@ -234,6 +247,7 @@ impl RecorderConfig {
             network: Network::Loopback,
             wait_timeout: Duration::from_secs(60),
             options: BagOptions::default(),
+            live: None,
         }
     }
 }
@@ -369,10 +383,10 @@ fn wall_ns() -> u64 {
 
 /// A running recorder.
 pub struct Recorder {
-    path: PathBuf,
+    path: Option<PathBuf>,
     stop: watch::Sender<bool>,
     ready: watch::Receiver<bool>,
-    task: JoinHandle<Result<BagSummary>>,
+    task: JoinHandle<Result<Option<BagSummary>>>,
 }
 
 impl Recorder {
@@ -393,10 +407,11 @@ impl Recorder {
                 dir,
                 scenario,
                 seed,
-            } => BagWriter::create_in(dir, scenario, *seed, cfg.options)?,
-            BagTarget::File(p) => BagWriter::create(p, cfg.options)?,
+            } => Some(BagWriter::create_in(dir, scenario, *seed, cfg.options)?),
+            BagTarget::File(p) => Some(BagWriter::create(p, cfg.options)?),
+            BagTarget::None => None,
         };
-        if let Some(info) = &cfg.run_info {
+        if let (Some(bag), Some(info)) = (bag.as_mut(), &cfg.run_info) {
             bag.write_run_info(info)?;
         }
         let mut b = RosNode::builder("hcas_recorder")
@@ -408,7 +423,7 @@ impl Recorder {
             b = b.domain_id(d);
         }
         let node = b.build(|_| Ok(()))?;
-        let path = bag.path().to_path_buf();
+        let path = bag.as_ref().map(|b| b.path().to_path_buf());
         let (stop, stop_rx) = watch::channel(false);
         let (ready_tx, ready) = watch::channel(false);
         let task = tokio::spawn(record(node, bag, cfg, stop_rx, ready_tx));
@@ -420,20 +435,28 @@ impl Recorder {
         })
     }
 
-    /// The bag being written.
-    pub fn path(&self) -> &Path {
-        &self.path
+    /// The bag being written (`None` with [`BagTarget::None`]).
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// What the recorder is, for its errors: its bag or its live server.
+    fn what(&self) -> String {
+        match &self.path {
+            Some(p) => format!("the recorder of {}", p.display()),
+            None => "the live recorder".to_string(),
+        }
     }
 
     /// Waits until every topic and the handshake are subscribed. An error if the
     /// recorder stopped first.
     pub async fn ready(&mut self) -> Result<()> {
-        self.ready.wait_for(|r| *r).await.map(|_| ()).map_err(|_| {
-            anyhow!(
-                "the recorder of {} stopped before it was ready",
-                self.path.display()
-            )
-        })
+        let what = self.what();
+        self.ready
+            .wait_for(|r| *r)
+            .await
+            .map(|_| ())
+            .map_err(|_| anyhow!("{what} stopped before it was ready"))
     }
 
     /// Whether the recording task has ended (by an error).
@@ -442,12 +465,11 @@ impl Recorder {
     }
 
     /// Receives what is still coming (until quiet), finishes the file and returns its
-    /// summary.
-    pub async fn finish(self) -> Result<BagSummary> {
+    /// summary (`None` without a bag).
+    pub async fn finish(self) -> Result<Option<BagSummary>> {
         let _ = self.stop.send(true);
-        self.task
-            .await
-            .map_err(|e| anyhow!("the recorder of {} failed: {e}", self.path.display()))?
+        let what = self.what();
+        self.task.await.map_err(|e| anyhow!("{what} failed: {e}"))?
     }
 }
 
@@ -459,23 +481,34 @@ impl TypeVisitor for Probe {
 
 async fn record(
     mut node: RosNode<()>,
-    mut bag: BagWriter,
+    mut bag: Option<BagWriter>,
     cfg: RecorderConfig,
     mut stop: watch::Receiver<bool>,
     ready: watch::Sender<bool>,
-) -> Result<BagSummary> {
+) -> Result<Option<BagSummary>> {
     // Channels in the order of `topics`, so the file lists them that way.
+    let mut channels = Vec::with_capacity(cfg.topics.len());
+    let mut live_channels = Vec::with_capacity(cfg.topics.len());
     for t in &cfg.topics {
         let def = hcas_bag::known_type(t.type_name)
             .ok_or_else(|| anyhow!("recorder: no schema for {} ({})", t.type_name, t.topic))?
             .definition;
-        bag.add_channel(&t.topic, t.type_name, def, &t.offered)?;
+        channels.push(match bag.as_mut() {
+            Some(b) if t.in_bag => Some(b.add_channel(&t.topic, t.type_name, def, &t.offered)?),
+            _ => None,
+        });
+        live_channels.push(match &cfg.live {
+            Some(l) => Some(l.add_channel(
+                &t.topic,
+                t.type_name,
+                def,
+                crate::messages::recorded_on_change(t.type_name),
+            )?),
+            None => None,
+        });
     }
-    let channels: Vec<_> = cfg
-        .topics
-        .iter()
-        .map(|t| bag.channel(&t.topic).expect("added above"))
-        .collect();
+    // The newest sim time delivered (the live server's clock).
+    let mut live_now: u64 = 0;
     let (tx, mut rx) = mpsc::unbounded_channel::<Received>();
     let mut subs: Vec<(usize, Box<dyn AnySubscription>)> = Vec::new();
     let mut tasks = Vec::new();
@@ -493,13 +526,25 @@ async fn record(
     }
     let mut flush = tokio::time::interval(Duration::from_millis(250));
     let mut delivered = Delivered::<Gid>::new(cfg.topics.len());
-    let write = |bag: &mut BagWriter, delivered: &mut Delivered<Gid>, r: Received| -> Result<()> {
-        delivered.record(r.topic, r.publisher, r.stamp_ns);
-        if let Some(cdr) = &r.cdr {
-            bag.write_raw(channels[r.topic], r.log_ns, r.publish_ns, cdr)?;
-        }
-        Ok(())
-    };
+    let mut write =
+        |bag: &mut Option<BagWriter>, delivered: &mut Delivered<Gid>, r: Received| -> Result<()> {
+            delivered.record(r.topic, r.publisher, r.stamp_ns);
+            let Some(cdr) = &r.cdr else { return Ok(()) };
+            if let (Some(bag), Some(c)) = (bag.as_mut(), channels[r.topic]) {
+                bag.write_raw(c, r.log_ns, r.publish_ns, cdr)?;
+            }
+            if let (Some(live), Some(c)) = (&cfg.live, &live_channels[r.topic]) {
+                let sim_ns = r
+                    .stamp_ns
+                    .map_or(live_now, |t| u64::try_from(t).unwrap_or(0));
+                live.log(c, cdr, sim_ns);
+                if sim_ns > live_now {
+                    live_now = sim_ns;
+                    live.set_time(sim_ns);
+                }
+            }
+            Ok(())
+        };
     // The answer to the simulator's end (created first, so that it is matched by then).
     let recorded: Option<Publisher<Header>> = match &cfg.handshake {
         Some(h) => Some(
@@ -551,7 +596,7 @@ async fn record(
                         }
                         _ = stop.wait_for(|s| *s) => break 'run true,
                         r = rx.recv() => if let Some(r) = r { write(&mut bag, &mut delivered, r)? },
-                        _ = flush.tick() => bag.flush_if_due()?,
+                        _ = flush.tick() => flush_if_due(&mut bag)?,
                     }
                 }
             }
@@ -561,7 +606,7 @@ async fn record(
                 tokio::select! {
                     _ = stop.wait_for(|s| *s) => break 'run true,
                     r = rx.recv() => if let Some(r) = r { write(&mut bag, &mut delivered, r)? },
-                    _ = flush.tick() => bag.flush_if_due()?,
+                    _ = flush.tick() => flush_if_due(&mut bag)?,
                     _ = &mut settle => break,
                 }
             }
@@ -592,7 +637,7 @@ async fn record(
                     end = Some(h?.stamp);
                     answer(recorded.as_ref(), &delivered, end.as_ref(), &publishers(&subs, &node))?;
                 }
-                _ = flush.tick() => bag.flush_if_due()?,
+                _ = flush.tick() => flush_if_due(&mut bag)?,
             }
         }
     };
@@ -630,9 +675,16 @@ async fn record(
         }
     }
     drop(subs);
-    let summary = bag.finish()?;
+    let summary = bag.map(BagWriter::finish).transpose()?;
     node.shutdown().await;
     Ok(summary)
+}
+
+fn flush_if_due(bag: &mut Option<BagWriter>) -> Result<()> {
+    if let Some(b) = bag {
+        b.flush_if_due()?;
+    }
+    Ok(())
 }
 
 /// Answers the simulator's `end` on `recorded` if every topic has reached it

@@ -12,6 +12,7 @@
 //! - `remaps`: `from:=to` renames a topic (exact, fully qualified names).
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -39,6 +40,9 @@ pub struct ReplayConfig {
     pub wait_for_subscribers: Option<Duration>,
     pub domain_id: Option<u16>,
     pub network: Network,
+    /// Also serve what is replayed to Foxglove clients, each message with its recorded
+    /// log time, the server's clock following it.
+    pub live: Option<Arc<hcas_live::LiveServer>>,
 }
 
 impl Default for ReplayConfig {
@@ -52,6 +56,7 @@ impl Default for ReplayConfig {
             wait_for_subscribers: None,
             domain_id: None,
             network: Network::Loopback,
+            live: None,
         }
     }
 }
@@ -168,6 +173,7 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
     }
     let mut node = b.build(|_| Ok(()))?;
     let mut pubs: BTreeMap<u16, Box<dyn AnyPublisher>> = BTreeMap::new();
+    let mut live_channels: BTreeMap<u16, hcas_live::LiveChannel> = BTreeMap::new();
     for c in &selected {
         let depth = c
             .qos()
@@ -196,6 +202,15 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
             )
         })??;
         pubs.insert(c.id, p);
+        if let Some(live) = &cfg.live {
+            let ch = live.add_channel(
+                topic,
+                &c.type_name,
+                &c.definition,
+                crate::messages::recorded_on_change(&c.type_name),
+            )?;
+            live_channels.insert(c.id, ch);
+        }
     }
     if let Some(limit) = cfg.wait_for_subscribers {
         let deadline = tokio::time::Instant::now() + limit;
@@ -244,6 +259,10 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
         p.publish(&m.data)
             .await
             .with_context(|| format!("{path}: message {} on {}", m.sequence, m.channel.topic))?;
+        if let (Some(live), Some(ch)) = (&cfg.live, live_channels.get(&m.channel.id)) {
+            live.log(ch, &m.data, m.log_time_ns);
+            live.set_time(m.log_time_ns);
+        }
         *stats.messages.entry(p.topic().to_string()).or_default() += 1;
     }
     stats.span_s = last as f64 * 1e-9;

@@ -214,6 +214,7 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
             type_name: hcas_bag::known_type(&c.type_name).unwrap().type_name,
             offered: c.qos().unwrap()[0],
             per_step: true,
+            in_bag: true,
         })
         .collect();
     let out = dir.join("rerecorded.mcap");
@@ -226,6 +227,7 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
         network: Network::Loopback,
         wait_timeout: Duration::from_secs(10),
         options: BagOptions::default(),
+        live: None,
     };
     rc.options.zstd = false;
     let mut rec = Recorder::start(rc).unwrap();
@@ -241,7 +243,7 @@ async fn a_replayed_bag_rerecorded_gives_the_same_messages() {
     let stats = replay(&source, &cfg, &Shutdown::manual()).await.unwrap();
     assert_eq!(stats.messages.get("/replayed/state"), Some(&30));
     assert!((stats.span_s - 0.58).abs() < 0.01, "{}", stats.span_s);
-    let summary = rec.finish().await.unwrap();
+    let summary = rec.finish().await.unwrap().expect("a bag was written");
     assert_eq!(summary.messages, 90);
     let again = Bag::open(&out).unwrap();
     for (from, to) in [

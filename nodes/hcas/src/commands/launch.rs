@@ -98,18 +98,17 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         .enable_all()
         .build()
         .context("start tokio")?;
+    let live = a.foxglove.start("hcas launch")?.map(std::sync::Arc::new);
     let (summary, bag) = rt.block_on(async {
-        let launched = if a.bag.no_bag {
-            launch::start(&cfg)?
-        } else {
-            let filter = a.record.filter()?;
-            launch::start_recorded_with(
-                &cfg,
-                &a.bag.bag_dir,
+        let filter = a.record.filter()?;
+        let bag = (!a.bag.no_bag).then(|| {
+            (
+                a.bag.bag_dir.as_path(),
                 &filter,
                 a.record.options(hcas_bag::BagOptions::live_recorder()),
-            )?
-        };
+            )
+        });
+        let launched = launch::start_observed(&cfg, bag, live.clone())?;
         if let Some(p) = launched.bag_path() {
             println!("recording to {}", p.display());
         }

@@ -60,6 +60,7 @@ pub fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
     if a.uav.is_some() {
         anyhow::bail!("--uav is for --node");
     }
+    let live = a.foxglove.start("hcas replay")?.map(std::sync::Arc::new);
     let remaps = a
         .remap
         .iter()
@@ -90,6 +91,7 @@ pub fn replay(a: ReplayArgs) -> Result<std::process::ExitCode> {
         } else {
             hcas_ros::Network::Loopback
         },
+        live,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

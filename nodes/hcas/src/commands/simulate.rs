@@ -6,7 +6,7 @@ use hcas_experiment::{run, table, RunConfig};
 
 use crate::cli::{policy_name, progress_bar, SimulateArgs};
 use crate::drawing;
-use crate::sim_bag::SimBagRecorder;
+use crate::sim_record::{SimRecorder, SimSinks};
 
 pub fn simulate(a: SimulateArgs) -> Result<()> {
     let SimulateArgs {
@@ -16,6 +16,8 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         plot,
         bag,
         record,
+        foxglove,
+        rate,
     } = a;
     let inputs = common.load()?;
     let config = RunConfig {
@@ -25,7 +27,21 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         seed: seed.unwrap_or(inputs.scenario.spec.seed),
         keep_frames: plot.is_some(),
     };
-    let mut recorder = if bag.no_bag {
+    let live = foxglove.start("hcas simulate")?;
+    let rate = rate.or(live.is_some().then_some(1.0));
+    let filter = record.filter()?;
+    let sinks = SimSinks {
+        bag: (!bag.no_bag).then(|| {
+            (
+                bag.bag_dir.as_path(),
+                &filter,
+                record.options(hcas_bag::BagOptions::default()),
+            )
+        }),
+        live,
+        rate,
+    };
+    let mut recorder = if sinks.bag.is_none() && sinks.live.is_none() && sinks.rate.is_none() {
         None
     } else {
         let spec = &inputs.scenario.spec;
@@ -39,13 +55,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             steps: config.steps,
             uav_ids: spec.uav_ids(),
         };
-        Some(SimBagRecorder::create(
-            &bag.bag_dir,
-            &info,
-            &inputs.params,
-            &record.filter()?,
-            record.options(hcas_bag::BagOptions::default()),
-        )?)
+        Some(SimRecorder::create(&info, &inputs.params, sinks)?)
     };
     let bar = progress_bar(config.steps, "simulate");
     let out = match recorder.as_mut() {
@@ -53,7 +63,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         None => run(&inputs.scenario, &inputs.params, &config, |_| bar.inc(1))?,
     };
     bar.finish_and_clear();
-    let written = recorder.map(SimBagRecorder::finish).transpose()?;
+    let written = recorder.map(SimRecorder::finish).transpose()?.flatten();
     println!(
         "scenario {} ({}), policy {}, sensing {}, seed {}, {} steps\n",
         inputs.scenario.spec.name,

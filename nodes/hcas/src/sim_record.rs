@@ -1,14 +1,16 @@
 //! The in-process recorder of `hcas simulate`: what the DDS nodes would publish
-//! during the run, written to a bag.
+//! during the run, written to a bag and/or served live to Foxglove.
 
-use std::collections::BTreeMap;
+use std::collections::HashMap;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Result};
-use hcas_bag::{uav_topic, BagOptions, BagSummary, BagWriter, RunInfo};
+use hcas_bag::{uav_topic, BagOptions, BagSummary, BagWriter, ChannelId, RunInfo};
 use hcas_core::regions::RegionParams;
 use hcas_core::ObjectSnapshot;
 use hcas_experiment::run::{RunObserver, StepRecord};
+use hcas_live::{LiveChannel, LiveServer};
 use hcas_msgs::msg;
 use hcas_msgs::RosMessage;
 use hcas_ros_nodes::recorder::{fleet_topics, RecordTopic};
@@ -19,14 +21,30 @@ use hcas_stack::convert;
 use hcas_stack::sim::UavObservation;
 use hcas_stack::FleetParams;
 
+/// Where the run goes: a bag, a Foxglove server, or both.
+pub struct SimSinks<'a> {
+    /// The bag's folder, topic selection and options.
+    pub bag: Option<(&'a Path, &'a TopicFilter, BagOptions)>,
+    /// The live server; it is given every topic the DDS nodes publish, `/viz` included.
+    pub live: Option<LiveServer>,
+    /// Paces the run at this many times real time (a step every T / rate), so that a
+    /// live view can follow it; `None`: as fast as it runs.
+    pub rate: Option<f64>,
+}
+
 /// Writes what the DDS nodes would publish during an in-process run into a bag, as
-/// `hcas launch`'s recorder records it: the same topics (those `filter` keeps),
+/// `hcas launch`'s recorder records it — the same topics (those the filter keeps),
 /// schemas, QoS metadata and CDR bytes, log and publish time k·T, `reference_path`
-/// once per revision.
-pub struct SimBagRecorder {
+/// once per revision — and serves it live, with the same times and bytes.
+pub struct SimRecorder {
     bag: Option<BagWriter>,
-    /// The recorded topics.
-    topics: BTreeMap<String, RecordTopic>,
+    /// The recorded topics and their channels.
+    recorded: HashMap<String, ChannelId>,
+    live: Option<(LiveServer, HashMap<String, LiveChannel>)>,
+    /// Whether `/viz` is drawn (recorded or served).
+    draws_viz: bool,
+    /// Start and period of the paced run.
+    pace: Option<(Instant, Duration)>,
     /// Per UAV: the revision of the last `reference_path` written.
     written_revisions: Vec<Option<u32>>,
     period_s: f64,
@@ -39,37 +57,57 @@ pub struct SimBagRecorder {
     error: Option<anyhow::Error>,
 }
 
-impl SimBagRecorder {
-    /// Creates `<dir>/<scenario>-<seed>-<UTC>.mcap` and writes the run info.
-    pub fn create(
-        dir: &Path,
-        info: &RunInfo,
-        params: &FleetParams,
-        filter: &TopicFilter,
-        options: BagOptions,
-    ) -> Result<Self> {
+impl SimRecorder {
+    /// Creates `<dir>/<scenario>-<seed>-<UTC>.mcap` with the run info (if a bag is
+    /// asked for) and the live server's channels.
+    pub fn create(info: &RunInfo, params: &FleetParams, sinks: SimSinks<'_>) -> Result<Self> {
         // `/diagnostics` says what DDS nodes rejected; in process nothing crosses a
         // boundary.
-        let list = filter.select(
-            fleet_topics(&info.uav_ids)
-                .into_iter()
-                .filter(|t| t.per_step)
-                .collect(),
-        )?;
-        let mut bag = BagWriter::create_in(dir, &info.scenario, info.seed, options)?;
-        bag.write_run_info(info)?;
-        for t in &list {
-            let def = hcas_bag::known_type(t.type_name)
-                .ok_or_else(|| anyhow!("no schema for {}", t.type_name))?
-                .definition;
-            bag.add_channel(&t.topic, t.type_name, def, &t.offered)?;
+        let all: Vec<RecordTopic> = fleet_topics(&info.uav_ids)
+            .into_iter()
+            .filter(|t| t.per_step)
+            .collect();
+        let definition = |t: &RecordTopic| {
+            hcas_bag::known_type(t.type_name)
+                .map(|k| k.definition)
+                .ok_or_else(|| anyhow!("no schema for {}", t.type_name))
+        };
+        let mut bag = None;
+        let mut recorded = HashMap::new();
+        if let Some((dir, filter, options)) = sinks.bag {
+            let list = filter.select(all.clone())?;
+            let mut b = BagWriter::create_in(dir, &info.scenario, info.seed, options)?;
+            b.write_run_info(info)?;
+            for t in &list {
+                let id = b.add_channel(&t.topic, t.type_name, definition(t)?, &t.offered)?;
+                recorded.insert(t.topic.clone(), id);
+            }
+            bag = Some(b);
         }
+        let live = match sinks.live {
+            Some(server) => {
+                let mut channels = HashMap::new();
+                for t in &all {
+                    let latched = hcas_ros_nodes::messages::recorded_on_change(t.type_name);
+                    let c = server.add_channel(&t.topic, t.type_name, definition(t)?, latched)?;
+                    channels.insert(t.topic.clone(), c);
+                }
+                Some((server, channels))
+            }
+            None => None,
+        };
         let n = info.uav_ids.len();
+        let period_s = params.sim.vehicle.period_s;
         Ok(Self {
-            bag: Some(bag),
-            topics: list.into_iter().map(|t| (t.topic.clone(), t)).collect(),
+            draws_viz: recorded.contains_key(topics::VIZ) || live.is_some(),
+            bag,
+            recorded,
+            live,
+            pace: sinks
+                .rate
+                .map(|r| (Instant::now(), Duration::from_secs_f64(period_s / r))),
             written_revisions: vec![None; n],
-            period_s: params.sim.vehicle.period_s,
+            period_s,
             speed_m_s: params.sim.vehicle.speed_m_s,
             regions: params.sim.regions,
             applied: vec![None; n],
@@ -82,16 +120,39 @@ impl SimBagRecorder {
         if self.error.is_some() {
             return;
         }
-        let Some(qos) = self.topics.get(topic).map(|t| t.offered) else {
+        let to_bag = self.recorded.get(topic).copied();
+        let to_live = self.live.as_ref().and_then(|(_, c)| c.get(topic));
+        if to_bag.is_none() && to_live.is_none() {
             return;
-        };
+        }
         let t = (step as f64 * self.period_s * 1e9).round() as u64;
-        let Some(bag) = self.bag.as_mut() else { return };
-        if let Err(e) = bag
-            .write(topic, &qos, t, t, m)
-            .and_then(|_| bag.flush_if_due())
-        {
-            self.error = Some(e.into());
+        let cdr = match hcas_msgs::cdr::to_bytes(m) {
+            Ok(cdr) => cdr,
+            Err(e) => {
+                self.error = Some(anyhow!("encode {} on {topic}: {e}", M::TYPE_NAME));
+                return;
+            }
+        };
+        if let (Some((server, _)), Some(c)) = (&self.live, to_live) {
+            server.log(c, &cdr, t);
+        }
+        if let (Some(bag), Some(channel)) = (self.bag.as_mut(), to_bag) {
+            if let Err(e) = bag.write_raw(channel, t, t, &cdr) {
+                self.error = Some(e.into());
+            }
+        }
+    }
+
+    /// Waits for step k's time in a paced run, and gives the live clients the sim time.
+    fn pace(&self, k: u64) {
+        if let Some((start, period)) = self.pace {
+            let due = start + period.saturating_mul(u32::try_from(k).unwrap_or(u32::MAX));
+            if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
+        }
+        if let Some((server, _)) = &self.live {
+            server.set_time((k as f64 * self.period_s * 1e9).round() as u64);
         }
     }
 
@@ -146,25 +207,26 @@ impl SimBagRecorder {
         self.put(topics::VIZ, r.step, &array);
     }
 
-    /// Finishes the file (or returns the first error of the run).
-    pub fn finish(mut self) -> Result<BagSummary> {
+    /// Finishes the bag, if one was written (or returns the first error of the run),
+    /// and stops the live server.
+    pub fn finish(mut self) -> Result<Option<BagSummary>> {
+        if let Some((server, _)) = self.live.take() {
+            server.stop();
+        }
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        let bag = self
-            .bag
-            .take()
-            .ok_or_else(|| anyhow!("the bag was already finished"))?;
-        Ok(bag.finish()?)
+        Ok(self.bag.take().map(BagWriter::finish).transpose()?)
     }
 }
 
-impl RunObserver for SimBagRecorder {
+impl RunObserver for SimRecorder {
     fn on_step(&mut self, r: &StepRecord) {
         let (k, t) = (r.step, self.period_s);
+        self.pace(k);
         let obs: Vec<UavObservation> = r.uavs.iter().map(|u| u.observation.clone()).collect();
         self.sim_outputs(k, r.truth, &obs);
-        if self.topics.contains_key(topics::VIZ) {
+        if self.draws_viz {
             self.viz(r);
         }
         for (i, u) in r.uavs.iter().enumerate() {
@@ -213,6 +275,7 @@ impl RunObserver for SimBagRecorder {
     }
 
     fn on_end(&mut self, step: u64, truth: &[ObjectSnapshot], observations: &[UavObservation]) {
+        self.pace(step);
         self.sim_outputs(step, truth, observations);
     }
 }
