@@ -16,7 +16,7 @@ use hcas_msgs::RosMessage;
 use hcas_ros_nodes::recorder::{fleet_topics, RecordTopic};
 use hcas_ros_nodes::topic_filter::TopicFilter;
 use hcas_ros_nodes::topics;
-use hcas_ros_nodes::viz::{fleet_markers, reference_marker, UavView};
+use hcas_ros_nodes::viz::{fleet_markers, reference_marker, references_redrawn_at, UavView};
 use hcas_stack::convert;
 use hcas_stack::sim::UavObservation;
 use hcas_stack::FleetParams;
@@ -41,8 +41,6 @@ pub struct SimRecorder {
     /// The recorded topics and their channels.
     recorded: HashMap<String, ChannelId>,
     live: Option<(LiveServer, HashMap<String, LiveChannel>)>,
-    /// Whether `/viz` is drawn (recorded or served).
-    draws_viz: bool,
     /// Start and period of the paced run.
     pace: Option<(Instant, Duration)>,
     /// Per UAV: the revision of the last `reference_path` written.
@@ -50,10 +48,11 @@ pub struct SimRecorder {
     period_s: f64,
     speed_m_s: f64,
     regions: RegionParams,
-    /// Per UAV: the cmd applied at k−1 and a new revision of its path `/viz` has not
-    /// drawn yet.
+    /// Per UAV: the cmd applied at k−1, its newest reference path and the revision of
+    /// it `/viz` drew last.
     applied: Vec<Option<msg::HeadingRateCommand>>,
-    pending_references: Vec<Option<msg::ReferencePath>>,
+    references: Vec<Option<msg::ReferencePath>>,
+    drawn_revisions: Vec<Option<u32>>,
     error: Option<anyhow::Error>,
 }
 
@@ -99,7 +98,6 @@ impl SimRecorder {
         let n = info.uav_ids.len();
         let period_s = params.sim.vehicle.period_s;
         Ok(Self {
-            draws_viz: recorded.contains_key(topics::VIZ) || live.is_some(),
             bag,
             recorded,
             live,
@@ -111,7 +109,8 @@ impl SimRecorder {
             speed_m_s: params.sim.vehicle.speed_m_s,
             regions: params.sim.regions,
             applied: vec![None; n],
-            pending_references: vec![None; n],
+            references: vec![None; n],
+            drawn_revisions: vec![None; n],
             error: None,
         })
     }
@@ -121,7 +120,11 @@ impl SimRecorder {
             return;
         }
         let to_bag = self.recorded.get(topic).copied();
-        let to_live = self.live.as_ref().and_then(|(_, c)| c.get(topic));
+        let to_live = self
+            .live
+            .as_ref()
+            .and_then(|(_, c)| c.get(topic))
+            .filter(|c| c.wanted());
         if to_bag.is_none() && to_live.is_none() {
             return;
         }
@@ -141,6 +144,17 @@ impl SimRecorder {
                 self.error = Some(e.into());
             }
         }
+    }
+
+    /// Whether `/viz` is drawn at this step: it is recorded, or a live client has
+    /// subscribed to it.
+    fn draws_viz(&self) -> bool {
+        self.recorded.contains_key(topics::VIZ)
+            || self
+                .live
+                .as_ref()
+                .and_then(|(_, c)| c.get(topics::VIZ))
+                .is_some_and(LiveChannel::wanted)
     }
 
     /// Waits for step k's time in a paced run, and gives the live clients the sim time.
@@ -199,9 +213,14 @@ impl SimRecorder {
             })
             .collect();
         let mut array = fleet_markers(&header, self.speed_m_s, &self.regions, &views, r.truth);
-        for newest in &mut self.pending_references {
-            if let Some(m) = newest.take() {
-                array.markers.push(reference_marker(&header, &m));
+        // As sensing_sim draws them: when changed, and every REFERENCE_REDRAW_S.
+        let redraw = references_redrawn_at(r.step, self.period_s);
+        for (newest, drawn) in self.references.iter().zip(&mut self.drawn_revisions) {
+            if let Some(m) = newest {
+                if redraw || *drawn != Some(m.revision) {
+                    array.markers.push(reference_marker(&header, m));
+                    *drawn = Some(m.revision);
+                }
             }
         }
         self.put(topics::VIZ, r.step, &array);
@@ -226,7 +245,7 @@ impl RunObserver for SimRecorder {
         self.pace(k);
         let obs: Vec<UavObservation> = r.uavs.iter().map(|u| u.observation.clone()).collect();
         self.sim_outputs(k, r.truth, &obs);
-        if self.draws_viz {
+        if self.draws_viz() {
             self.viz(r);
         }
         for (i, u) in r.uavs.iter().enumerate() {
@@ -244,7 +263,7 @@ impl RunObserver for SimRecorder {
                 );
                 self.put(&uav_topic(u.id, topics::REFERENCE_PATH), k, &rp);
                 self.written_revisions[i] = Some(rp.revision);
-                self.pending_references[i] = Some(rp);
+                self.references[i] = Some(rp);
             }
             self.put(
                 &uav_topic(u.id, topics::CMD_TRACK),

@@ -447,3 +447,36 @@ fn bag_info_counts_every_step_and_recover_writes_a_finished_bag_of_the_complete_
     ]);
     assert!(!o.status.success() && text(&o).1.contains("overwrite the bag"));
 }
+
+#[test]
+fn viz_draws_each_reference_path_when_it_changes_and_again_every_ten_seconds() {
+    let dir = tmp("viz-references");
+    let (_, bag) = simulate_with(&dir, "params/scenarios/paper.yaml", 120, &["-a"]);
+    let b = hcas_bag::Bag::open(&bag).unwrap();
+    let viz = b
+        .decode::<hcas_msgs::visualization_msgs::msg::MarkerArray>("/viz")
+        .unwrap();
+    for id in 1..=5u32 {
+        // A revision published at step k is drawn by the /viz of k + 1 (sensing_sim
+        // draws what it has received by then); and every UAV's path at steps 0, 100, …
+        // once one exists.
+        let revisions = b
+            .decode::<hcas_msgs::msg::ReferencePath>(&format!("/uav{id}/reference_path"))
+            .unwrap();
+        let mut expected: Vec<u64> = revisions.iter().map(|r| r.msg.step + 1).collect();
+        expected.push(100);
+        expected.sort_unstable();
+        expected.dedup();
+        let drawn: Vec<u64> = viz
+            .iter()
+            .filter(|v| {
+                v.msg
+                    .markers
+                    .iter()
+                    .any(|m| m.ns == "reference" && m.id == id as i32)
+            })
+            .map(|v| v.log_time_ns / 100_000_000)
+            .collect();
+        assert_eq!(drawn, expected, "UAV {id}");
+    }
+}

@@ -92,6 +92,13 @@ impl LiveChannel {
     pub fn topic(&self) -> &str {
         self.channel.topic()
     }
+
+    /// Whether [`LiveServer::log`] needs the message now: a client is subscribed, or
+    /// the channel is latched (its newest is kept for the next subscriber). A caller
+    /// may skip encoding a message nobody needs.
+    pub fn wanted(&self) -> bool {
+        self.latched || self.channel.has_sinks()
+    }
 }
 
 /// The newest message of each latched channel, by channel id.

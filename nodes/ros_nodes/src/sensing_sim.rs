@@ -47,7 +47,7 @@ use crate::topics::{
     uav_topic, CLOCK as CLOCK_TOPIC, CMD, DEPTH, DETECTIONS, RECORDED, RECORDING, REFERENCE_PATH,
     STATE, VIZ, WORLD_TRUTH,
 };
-use crate::viz::{fleet_markers, reference_marker, UavView};
+use crate::viz::{fleet_markers, reference_marker, references_redrawn_at, UavView};
 use crate::writers::Writers;
 
 const CLOCK: Output<Clock> = Output::new(CLOCK_TOPIC);
@@ -482,7 +482,9 @@ async fn publish_viz(
         })
         .collect();
     let mut array = fleet_markers(&header, speed, regions, &views, &sim.truth());
-    // Reference paths: the newest of each UAV, sent again only when it changed.
+    // Reference paths: the newest of each UAV, sent when it changed and every
+    // REFERENCE_REDRAW_S.
+    let redraw = references_redrawn_at(k, period);
     for (u, known) in io.iter().zip(references.iter_mut()) {
         let mut newest = None;
         loop {
@@ -499,7 +501,11 @@ async fn publish_viz(
             if known.as_ref().is_none_or(|r| r.revision != m.revision) {
                 array.markers.push(reference_marker(&header, &m));
                 *known = Some(m);
+                continue;
             }
+        }
+        if let (true, Some(m)) = (redraw, known.as_ref()) {
+            array.markers.push(reference_marker(&header, m));
         }
     }
     viz.publish_async(array).await?;

@@ -8,8 +8,9 @@
 //! - `obstacle`: a cylinder per static (grey) or dynamic (orange) object, its radius;
 //! - `plan`: each UAV's predicted trajectory of the applied command, coloured by
 //!   layer (tracking green, path blue, DMPC yellow, reactive red);
-//! - `reference`: each UAV's reference path, white, magenta while replanned
-//!   (re-sent only when its revision changes: markers persist until replaced).
+//! - `reference`: each UAV's reference path, white, magenta while replanned (sent when
+//!   its revision changes and again every [`REFERENCE_REDRAW_S`] of sim time, so that a
+//!   viewer that joins a run late draws every path: markers persist until replaced).
 
 use hcas_core::regions::RegionParams;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState};
@@ -157,6 +158,16 @@ pub fn fleet_markers(
     MarkerArray { markers }
 }
 
+/// How often `/viz` sends every reference path again \[s of sim time\].
+pub const REFERENCE_REDRAW_S: f64 = 10.0;
+
+/// Whether `/viz` of step `k` (period `period_s`) sends every reference path again
+/// (steps 0, ⌈10 s / T⌉, …).
+pub fn references_redrawn_at(k: u64, period_s: f64) -> bool {
+    let every = (REFERENCE_REDRAW_S / period_s).ceil().max(1.0);
+    every.is_finite() && k.is_multiple_of(every as u64)
+}
+
 /// The marker of a UAV's reference path.
 pub fn reference_marker(header: &Header, path: &msg::ReferencePath) -> Marker {
     let mut m = marker(header, "reference", path.uav_id, Marker::LINE_STRIP);
@@ -180,6 +191,18 @@ mod tests {
     use super::*;
     use hcas_core::{Layer, LayerCommand};
     use nalgebra::{Point2, Vector2};
+
+    #[test]
+    fn reference_paths_are_redrawn_every_ten_seconds_of_sim_time() {
+        let at: Vec<u64> = (0..=250)
+            .filter(|&k| references_redrawn_at(k, 0.1))
+            .collect();
+        assert_eq!(at, [0, 100, 200]);
+        // A period that does not divide 10 s: every ⌈10 / 3⌉ = 4 steps (12 s).
+        assert!(references_redrawn_at(8, 3.0) && !references_redrawn_at(6, 3.0));
+        // A period longer than 10 s: every step.
+        assert!((0..5).all(|k| references_redrawn_at(k, 20.0)));
+    }
 
     #[test]
     fn one_arrow_four_circles_and_a_plan_per_uav() {
