@@ -36,7 +36,8 @@ pub enum Command {
     #[command(hide = true)]
     Node {
         /// sensing_sim, path_planner, conflict_detector, dmpc_controller,
-        /// reactive_guard or arbiter.
+        /// reactive_guard or arbiter; or component_container (several of them in one
+        /// process: `NODE ARGS… :: NODE ARGS…`).
         name: String,
         /// The node's command line (`--ros-args …`).
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
@@ -157,6 +158,12 @@ pub struct LaunchArgs {
     /// by default DDS stays on loopback.
     #[arg(long)]
     pub network: bool,
+    /// How the per-UAV nodes are put into processes: `per-node` (a process, and a DDS
+    /// participant, per node), `per-uav` (each UAV's five nodes in one component
+    /// container) or `one` (every UAV's nodes in one container). Every node stays a
+    /// ROS 2 node of its own.
+    #[arg(long, value_name = "MODE", default_value = "per-uav", value_parser = hcas_ros_nodes::launch::Processes::parse)]
+    pub processes: hcas_ros_nodes::launch::Processes,
     /// A node not to start, e.g. `/uav1/dmpc_controller` (another process provides it).
     #[arg(long, value_name = "NODE")]
     pub skip: Vec<String>,

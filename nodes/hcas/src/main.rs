@@ -19,10 +19,14 @@ fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
     if let Command::Node { name, args } = cli.command {
         // The node host installs its own logging (terminal and /rosout).
+        if name == hcas_ros_nodes::container::NAME {
+            return Ok(hcas_ros_nodes::container::main(args));
+        }
         let kind = NodeKind::from_name(&name).with_context(|| {
             format!(
-                "unknown node {name:?}: expected one of {}",
-                NodeKind::ALL.map(NodeKind::name).join(", ")
+                "unknown node {name:?}: expected one of {} or {}",
+                NodeKind::ALL.map(NodeKind::name).join(", "),
+                hcas_ros_nodes::container::NAME
             )
         })?;
         return Ok(hcas_ros_nodes::node_main(kind, args));

@@ -60,7 +60,8 @@ pub use graph::WriterNames;
 pub use logging::Logger;
 pub use names::{expand_name, NameError, Remap};
 pub use node::{
-    loopback_multicast, until_matched, Network, RosNode, RosNodeBuilder, LOOPBACK_WITHOUT_MULTICAST,
+    loopback_multicast, open_context, until_matched, Network, RosNode, RosNodeBuilder,
+    LOOPBACK_WITHOUT_MULTICAST,
 };
 pub use parameters::{ParamClient, ParamParser};
 pub use shutdown::{Shutdown, ShutdownReason};

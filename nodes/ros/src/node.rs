@@ -119,8 +119,30 @@ pub const LOOPBACK_WITHOUT_MULTICAST: &str =
      (`bash tests/netns.sh …`), or discover over every interface (HCAS_DDS_NETWORK=all, \
      `hcas launch --network`)";
 
+/// A ROS 2 context (one DDS participant) on `domain_id`, discovering on `network`:
+/// what [`RosNodeBuilder::build`] opens for a node of its own, and what the nodes of
+/// one process share ([`RosNodeBuilder::context`]).
+pub fn open_context(network: Network, domain_id: u16) -> Result<Context, RosError> {
+    match network {
+        Network::Loopback => {
+            let dp = DomainParticipantBuilder::new(domain_id)
+                .with_only_networks([Ipv4Addr::LOCALHOST])
+                .build()
+                .map_err(|e| {
+                    RosError::dds(
+                        format!("open DDS participant on domain {domain_id} (loopback)"),
+                        e,
+                    )
+                })?;
+            Context::from_domain_participant(dp)
+        }
+        Network::All => Context::with_options(ContextOptions::new().domain_id(domain_id)),
+    }
+    .map_err(|e| RosError::dds(format!("create ROS 2 context on domain {domain_id}"), e))
+}
+
 /// Builds a [`RosNode`]: the defaults a node binary gives, then [`RosNodeBuilder::build`].
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct RosNodeBuilder {
     name: String,
     namespace: String,
@@ -130,6 +152,23 @@ pub struct RosNodeBuilder {
     use_sim_time: bool,
     install_logging: bool,
     install_signals: bool,
+    context: Option<Context>,
+}
+
+impl std::fmt::Debug for RosNodeBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RosNodeBuilder")
+            .field("name", &self.name)
+            .field("namespace", &self.namespace)
+            .field("argv", &self.argv)
+            .field("network", &self.network)
+            .field("domain_id", &self.domain_id)
+            .field(
+                "shared_context",
+                &self.context.as_ref().map(Context::domain_id),
+            )
+            .finish_non_exhaustive()
+    }
 }
 
 impl RosNodeBuilder {
@@ -145,6 +184,7 @@ impl RosNodeBuilder {
             use_sim_time: true,
             install_logging: true,
             install_signals: true,
+            context: None,
         }
     }
 
@@ -196,6 +236,14 @@ impl RosNodeBuilder {
     /// them [`RosNode::shutdown_signal`] is set only by [`Shutdown::request`].
     pub fn install_signals(mut self, on: bool) -> Self {
         self.install_signals = on;
+        self
+    }
+
+    /// Creates the node in `context` (a participant shared with other nodes of this
+    /// process, as a ROS 2 component container does; see [`open_context`]) instead of
+    /// a participant of its own. The node's domain is the context's.
+    pub fn context(mut self, context: Context) -> Self {
+        self.context = Some(context);
         self
     }
 
@@ -259,22 +307,11 @@ impl RosNodeBuilder {
             Some(d) => d,
             None => args::domain_id(std::env::var("ROS_DOMAIN_ID").ok().as_deref())?,
         };
-        let context = match network {
-            Network::Loopback => {
-                let dp = DomainParticipantBuilder::new(domain_id)
-                    .with_only_networks([Ipv4Addr::LOCALHOST])
-                    .build()
-                    .map_err(|e| {
-                        RosError::dds(
-                            format!("open DDS participant on domain {domain_id} (loopback)"),
-                            e,
-                        )
-                    })?;
-                Context::from_domain_participant(dp)
-            }
-            Network::All => Context::with_options(ContextOptions::new().domain_id(domain_id)),
-        }
-        .map_err(|e| RosError::dds(format!("create ROS 2 context on domain {domain_id}"), e))?;
+        let context = match self.context {
+            Some(c) => c,
+            None => open_context(network, domain_id)?,
+        };
+        let domain_id = context.domain_id();
 
         let bridge = ParamBridge::new(
             fqn.clone(),

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use hcas_core::params::ParamFile;
 use hcas_core::scenario::{Scenario, ScenarioFile};
 use hcas_experiment::{run, RunConfig};
-use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
+use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram, Processes};
 use hcas_stack::FleetParams;
 
 const REPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -62,55 +62,70 @@ fn main() {
         .enable_all()
         .build()
         .expect("tokio");
-    let mut dds = Vec::new();
-    let mut startup = Vec::new();
+    // Each mode of `--processes`, the modes interleaved run by run (the machine is
+    // shared: a slow spell hits every mode alike).
+    let modes = Processes::ALL;
+    let mut dds: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];
+    let mut startup: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];
+    let mut process_counts = vec![0usize; modes.len()];
     for r in 0..runs {
-        let program = NodeProgram::Binaries {
-            dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
-                .parent()
-                .unwrap()
-                .to_path_buf(),
-        };
-        let lc = LaunchConfig {
-            steps: Some(steps),
-            domain_id: Some(60 + r as u16),
-            ..LaunchConfig::new(
-                program,
-                scenario_file.clone(),
-                vec![params_file.clone()],
-                std::env::temp_dir().join(format!("hcas-bench-{}-{r}", std::process::id())),
-            )
-        };
-        let t = Instant::now();
-        let summary = rt
-            .block_on(async {
-                let l = launch::start(&lc)?;
-                tokio::time::timeout(Duration::from_secs(900), l.wait(|_| {}))
-                    .await
-                    .map_err(|_| anyhow::anyhow!("timed out"))?
-            })
-            .expect("DDS run");
-        let total = t.elapsed().as_secs_f64();
-        dds.push(steps as f64 / summary.wall_s);
-        startup.push(total - summary.wall_s);
+        for (m, &processes) in modes.iter().enumerate() {
+            let program = NodeProgram::Binaries {
+                dir: Path::new(env!("CARGO_BIN_EXE_sensing_sim"))
+                    .parent()
+                    .unwrap()
+                    .to_path_buf(),
+            };
+            let lc = LaunchConfig {
+                steps: Some(steps),
+                domain_id: Some(60 + (r * modes.len() + m) as u16 % 100),
+                processes,
+                ..LaunchConfig::new(
+                    program,
+                    scenario_file.clone(),
+                    vec![params_file.clone()],
+                    std::env::temp_dir().join(format!("hcas-bench-{}-{r}-{m}", std::process::id())),
+                )
+            };
+            let t = Instant::now();
+            let (summary, count) = rt
+                .block_on(async {
+                    let l = launch::start(&lc)?;
+                    let count = l.nodes.len() + 1;
+                    let s = tokio::time::timeout(Duration::from_secs(900), l.wait(|_| {}))
+                        .await
+                        .map_err(|_| anyhow::anyhow!("timed out"))??;
+                    anyhow::Ok((s, count))
+                })
+                .expect("DDS run");
+            process_counts[m] = count;
+            let total = t.elapsed().as_secs_f64();
+            dds[m].push(steps as f64 / summary.wall_s);
+            startup[m].push(total - summary.wall_s);
+        }
     }
-    let (l, d) = (median(local), median(dds));
-    println!(
-        "paper scenario, 5 UAVs (26 node processes over DDS), {steps} steps, median of {runs} runs"
-    );
+    let l = median(local);
+    println!("paper scenario, 5 UAVs (26 nodes over DDS), {steps} steps, median of {runs} runs");
     println!();
     println!(
-        "| run | steps/s | × real time (T = {} s) |",
+        "| run | processes | steps/s | × real time (T = {} s) | in-process / DDS | start-up and shutdown (s) |",
         params.sim.vehicle.period_s
     );
-    println!("|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     let rt_factor = |s: f64| s * params.sim.vehicle.period_s;
-    println!("| in-process (one thread) | {l:.0} | {:.1} |", rt_factor(l));
-    println!("| lockstep DDS | {d:.0} | {:.1} |", rt_factor(d));
-    println!();
     println!(
-        "in-process / DDS = {:.1}; DDS start-up and shutdown (median) {:.1} s",
-        l / d,
-        median(startup)
+        "| in-process (one thread) | 1 | {l:.0} | {:.1} | 1 | |",
+        rt_factor(l)
     );
+    for (m, processes) in modes.iter().enumerate() {
+        let d = median(dds[m].clone());
+        let count = process_counts[m];
+        println!(
+            "| lockstep DDS, `--processes {}` | {count} | {d:.0} | {:.1} | {:.1} | {:.1} |",
+            processes.name(),
+            rt_factor(d),
+            l / d,
+            median(startup[m].clone())
+        );
+    }
 }

@@ -49,6 +49,7 @@ use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
 use tokio::signal::unix::{signal, Signal, SignalKind};
 
+use crate::container::{self, Member};
 use crate::recorder::{BagTarget, Recorder, RecorderConfig};
 use crate::sensing_sim::STOP_DRAIN;
 use crate::summary::RunSummary;
@@ -94,6 +95,8 @@ pub struct LaunchConfig {
     /// Realtime: start a node again [`RESPAWN_DELAY`] after it exits early, as
     /// `ros2 launch`'s `respawn=True` does (refused in lockstep, see the module docs).
     pub respawn: bool,
+    /// How the per-UAV nodes are put into processes ([`Processes::default`]: per UAV).
+    pub processes: Processes,
 }
 
 impl LaunchConfig {
@@ -121,19 +124,63 @@ impl LaunchConfig {
             log_level: "warn".into(),
             work_dir,
             respawn: false,
+            processes: Processes::default(),
         }
     }
 }
 
-/// A node process of a launch (the simulator excluded).
+/// How `hcas launch` puts the per-UAV nodes into processes (the simulator always has
+/// one of its own). Every node is a ROS 2 node of its own whichever is chosen
+/// ([`crate::container`]); what differs is how many DDS participants the fleet has
+/// (RustDDS allows at most 120 per domain on a host).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Processes {
+    /// A process (and participant) per node: 5 per UAV.
+    PerNode,
+    /// A component container per UAV holding its five nodes: 1 participant per UAV.
+    /// The default: the paper scenario runs lockstep about 1.5× as fast as
+    /// [`Processes::PerNode`] (docs/benchmarks.md).
+    #[default]
+    PerUav,
+    /// One component container holding every UAV's nodes.
+    One,
+}
+
+impl Processes {
+    pub const ALL: [Processes; 3] = [Processes::PerNode, Processes::PerUav, Processes::One];
+
+    /// `per-node`, `per-uav`, `one` (the `--processes` values).
+    pub fn name(self) -> &'static str {
+        match self {
+            Processes::PerNode => "per-node",
+            Processes::PerUav => "per-uav",
+            Processes::One => "one",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "expected one of {}, found {s:?}",
+                    Self::ALL.map(Processes::name).join(", ")
+                )
+            })
+    }
+}
+
+/// A node process of a launch (the simulator excluded): one node, or a component
+/// container of several.
 #[derive(Debug)]
 pub struct NodeProcess {
-    /// Fully qualified node name.
+    /// Fully qualified name of its node; of a container, its nodes' names joined by
+    /// ` + `.
     pub fqn: String,
     pub child: Child,
-    kind: NodeKind,
-    /// Its `--ros-args` (to start it again).
-    args: Vec<String>,
+    /// Its nodes with their `--ros-args` (to start it again).
+    members: Vec<Member>,
 }
 
 /// A node that exited before the run ended (realtime), and what became of it.
@@ -268,8 +315,10 @@ fn start_resolved(
         format!("scenario_file:={}", scenario.display()),
     ]);
 
-    let mut nodes = Vec::new();
+    // Every per-UAV node not skipped, grouped into processes by `cfg.processes`.
+    let mut groups: Vec<Vec<(String, Member)>> = Vec::new();
     for u in &spec.uavs {
+        let mut group = Vec::new();
         for kind in NodeKind::PER_UAV {
             let fqn = node_fqn(Some(u.id), kind);
             if cfg.skip.contains(&fqn) {
@@ -278,14 +327,26 @@ fn start_resolved(
             let mut args = common.clone();
             args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
             args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
-            let child = spawn(cfg, kind, &args, false)?;
-            nodes.push(NodeProcess {
-                fqn,
-                child,
-                kind,
-                args,
-            });
+            group.push((fqn, Member { kind, argv: args }));
         }
+        match cfg.processes {
+            Processes::PerNode => groups.extend(group.into_iter().map(|m| vec![m])),
+            Processes::PerUav => groups.push(group),
+            Processes::One => match groups.first_mut() {
+                Some(all) => all.extend(group),
+                None => groups.push(group),
+            },
+        }
+    }
+    let mut nodes = Vec::new();
+    for group in groups.into_iter().filter(|g| !g.is_empty()) {
+        let (names, members): (Vec<String>, Vec<Member>) = group.into_iter().unzip();
+        let child = spawn_members(cfg, &members)?;
+        nodes.push(NodeProcess {
+            fqn: names.join(" + "),
+            child,
+            members,
+        });
     }
     let mut args = common;
     args.extend([
@@ -308,7 +369,7 @@ fn start_resolved(
     if cfg.skip.contains(&sim_fqn) {
         bail!("{sim_fqn} cannot be skipped: the launch ends when it has flown every step");
     }
-    let sim = spawn(cfg, NodeKind::SensingSim, &args, true)?;
+    let sim = spawn(cfg, NodeKind::SensingSim.name(), node_argv(cfg, args), true)?;
     Ok(Launch {
         sim,
         nodes,
@@ -438,18 +499,49 @@ fn absolute(p: &Path) -> Result<PathBuf> {
     std::path::absolute(p).with_context(|| format!("resolve {}", p.display()))
 }
 
-fn spawn(cfg: &LaunchConfig, kind: NodeKind, node_args: &[String], sim: bool) -> Result<Child> {
+/// A node's command line after its program: `--ros-args`, its arguments, then the
+/// launch's ROS arguments.
+fn node_argv(cfg: &LaunchConfig, node_args: Vec<String>) -> Vec<String> {
+    let mut argv = vec!["--ros-args".to_string()];
+    argv.extend(node_args);
+    argv.extend(cfg.ros_args.iter().cloned());
+    argv
+}
+
+/// Starts `members` (each with its `--ros-args` arguments): one node as its own
+/// program, several in a component container.
+fn spawn_members(cfg: &LaunchConfig, members: &[Member]) -> Result<Child> {
+    match members {
+        [one] => spawn(
+            cfg,
+            one.kind.name(),
+            node_argv(cfg, one.argv.clone()),
+            false,
+        ),
+        _ => {
+            let full: Vec<Member> = members
+                .iter()
+                .map(|m| Member {
+                    kind: m.kind,
+                    argv: node_argv(cfg, m.argv.clone()),
+                })
+                .collect();
+            spawn(cfg, container::NAME, container::command_line(&full), false)
+        }
+    }
+}
+
+/// Starts program `name` (a node's, or the container's) with `argv`.
+fn spawn(cfg: &LaunchConfig, name: &str, argv: Vec<String>, sim: bool) -> Result<Child> {
     let mut cmd = match &cfg.program {
         NodeProgram::Dispatcher { program, args } => {
             let mut c = Command::new(program);
-            c.args(args).arg(kind.name());
+            c.args(args).arg(name);
             c
         }
-        NodeProgram::Binaries { dir } => Command::new(dir.join(kind.name())),
+        NodeProgram::Binaries { dir } => Command::new(dir.join(name)),
     };
-    cmd.arg("--ros-args")
-        .args(node_args)
-        .args(&cfg.ros_args)
+    cmd.args(argv)
         .stdin(Stdio::null())
         .stdout(if sim { Stdio::piped() } else { Stdio::null() })
         .stderr(Stdio::inherit())
@@ -488,7 +580,7 @@ fn spawn(cfg: &LaunchConfig, kind: NodeKind, node_args: &[String], sim: bool) ->
         });
     }
     cmd.spawn()
-        .with_context(|| format!("start node {} ({:?})", kind.name(), cfg.program))
+        .with_context(|| format!("start {name} ({:?})", cfg.program))
 }
 
 /// Sends SIGINT to a child (the nodes' clean shutdown).
@@ -508,6 +600,11 @@ impl Launch {
     /// logged in a realtime one (see the module docs); Ctrl-C stops every node.
     pub async fn wait(self, progress: impl FnMut(u64)) -> Result<RunSummary> {
         Ok(self.wait_recorded(progress).await?.0)
+    }
+
+    /// The nodes launched, the simulator included (a container counts its nodes).
+    pub fn node_count(&self) -> usize {
+        1 + self.nodes.iter().map(|n| n.members.len()).sum::<usize>()
     }
 
     /// The bag this launch records into ([`start_recorded`]).
@@ -647,8 +744,8 @@ impl Launch {
     /// Starts node `i` again (`--respawn`) at step `step`.
     fn respawn(&mut self, i: usize, step: u64) -> Result<()> {
         let n = &mut self.nodes[i];
-        n.child = spawn(&self.cfg, n.kind, &n.args, false)
-            .with_context(|| format!("respawn {}", n.fqn))?;
+        n.child =
+            spawn_members(&self.cfg, &n.members).with_context(|| format!("respawn {}", n.fqn))?;
         tracing::warn!("{} started again at step {step}", n.fqn);
         if let Some(l) = self
             .lost

@@ -39,6 +39,7 @@
 pub mod arbiter;
 pub mod boundary;
 pub mod conflict_detector;
+pub mod container;
 pub mod diagnostics;
 pub mod dmpc_controller;
 pub mod host;
@@ -126,7 +127,20 @@ impl NodeKind {
 
 /// Runs one node with the command line `argv` (without the program name).
 pub async fn run_node(kind: NodeKind, argv: Vec<String>) -> anyhow::Result<()> {
-    let b = RosNode::builder(kind.name()).args(argv);
+    run_node_in(kind, argv, None).await
+}
+
+/// [`run_node`], on the participant of `context` when given (the nodes of a
+/// [`container`]) rather than on one of its own.
+pub async fn run_node_in(
+    kind: NodeKind,
+    argv: Vec<String>,
+    context: Option<hcas_ros::ros2_client::Context>,
+) -> anyhow::Result<()> {
+    let mut b = RosNode::builder(kind.name()).args(argv);
+    if let Some(c) = context {
+        b = b.context(c);
+    }
     match kind {
         NodeKind::SensingSim => {
             sensing_sim::run(b.build(params::SimNodeParams::from_params)?).await
@@ -165,6 +179,16 @@ pub async fn run_node(kind: NodeKind, argv: Vec<String>) -> anyhow::Result<()> {
 /// `main` of a node binary: a tokio runtime, the node, exit code 0 on a clean
 /// shutdown and 2 with the error on stderr otherwise.
 pub fn node_main(kind: NodeKind, argv: Vec<String>) -> ExitCode {
+    process_main(kind.name(), run_node(kind, argv))
+}
+
+/// `main` of a node process named `name` (a node, or a [`container`]): `work` on a
+/// tokio runtime of two workers; exit code 0 when it ends cleanly, 1 when tokio cannot
+/// start, 2 with the error on stderr otherwise.
+pub fn process_main(
+    name: &str,
+    work: impl std::future::Future<Output = anyhow::Result<()>>,
+) -> ExitCode {
     let rt = match tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -172,14 +196,14 @@ pub fn node_main(kind: NodeKind, argv: Vec<String>) -> ExitCode {
     {
         Ok(rt) => rt,
         Err(e) => {
-            eprintln!("{}: cannot start tokio: {e}", kind.name());
+            eprintln!("{name}: cannot start tokio: {e}");
             return ExitCode::from(1);
         }
     };
-    match rt.block_on(run_node(kind, argv)) {
+    match rt.block_on(work) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{}: {e:#}", kind.name());
+            eprintln!("{name}: {e:#}");
             ExitCode::from(2)
         }
     }

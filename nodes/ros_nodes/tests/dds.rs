@@ -22,7 +22,7 @@ use hcas_msgs::msg::{
     State2D, UavState,
 };
 use hcas_ros::{Network, RosNode};
-use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram};
+use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram, Processes};
 use hcas_ros_nodes::summary::RunSummary;
 use hcas_stack::FleetParams;
 
@@ -98,7 +98,9 @@ async fn wait_watching(l: launch::Launch, step: &AtomicU64) -> RunSummary {
 #[ignore = "opens DDS participants: run inside tests/netns.sh"]
 async fn a_layer_node_paused_for_5_s_mid_run_changes_nothing() {
     const STEPS: u64 = 150;
-    let cfg = config("params/scenarios/paper.yaml", 44, STEPS, "paused");
+    let mut cfg = config("params/scenarios/paper.yaml", 44, STEPS, "paused");
+    // The paused process holds that one node.
+    cfg.processes = Processes::PerNode;
     let l = launch::start(&cfg).unwrap_or_else(|e| panic!("launch: {e:#}"));
     let pid = l
         .nodes
@@ -183,19 +185,26 @@ fn assert_same_run(dds: &RunSummary, local: &hcas_experiment::RunOutput) {
 #[ignore = "opens DDS participants: run inside tests/netns.sh"]
 async fn lockstep_dds_run_equals_the_in_process_run() {
     const STEPS: u64 = 600;
-    let dds = launch_and_wait(
-        &config("params/scenarios/paper.yaml", 41, STEPS, "equal"),
-        600,
-    )
-    .await;
     let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
-    assert_same_run(&dds, &local);
     // The run is not trivial: some layer other than tracking flew.
     assert!(
-        dds.metrics.layer_share[1..4].iter().sum::<f64>() > 0.0,
+        local.metrics.layer_share[1..4].iter().sum::<f64>() > 0.0,
         "{:?}",
-        dds.metrics.layer_share
+        local.metrics.layer_share
     );
+    // However the nodes are put into processes: a process per node, a component
+    // container per UAV (the default), one container for the whole fleet.
+    for processes in Processes::ALL {
+        let mut cfg = config(
+            "params/scenarios/paper.yaml",
+            41,
+            STEPS,
+            &format!("equal-{}", processes.name()),
+        );
+        cfg.processes = processes;
+        let dds = launch_and_wait(&cfg, 600).await;
+        assert_same_run(&dds, &local);
+    }
 }
 
 fn no_params(_: &ParamSet) -> Result<(), ParamError> {
@@ -564,6 +573,8 @@ async fn realtime_arbiter_falls_back_when_the_dmpc_dies() {
         "stepping.mode".into(),
         ParamValue::String("realtime".into()),
     )];
+    // The killed process holds that one node.
+    cfg.processes = Processes::PerNode;
     let mut watcher = test_node("cmd_watch", DOMAIN);
     let cmds = watcher
         .subscription::<HeadingRateCommand>("/uav1/cmd", 50)
@@ -670,6 +681,8 @@ async fn realtime_respawn_restarts_a_dead_node_and_it_rejoins() {
         "stepping.mode".into(),
         ParamValue::String("realtime".into()),
     )];
+    // The killed process holds that one node.
+    cfg.processes = Processes::PerNode;
     cfg.respawn = true;
     let mut watcher = test_node("dmpc_watch", DOMAIN);
     let dmpc_out = watcher

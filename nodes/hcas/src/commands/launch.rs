@@ -92,6 +92,7 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         log_level: a.log_level,
         work_dir: work_dir.clone(),
         respawn: a.respawn,
+        processes: a.processes,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -113,8 +114,10 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
             println!("recording to {}", p.display());
         }
         println!(
-            "launched {} nodes of {} ({} steps, {}); DDS on {}",
+            "launched {} nodes in {} processes ({}) of {} ({} steps, {}); DDS on {}",
+            launched.node_count(),
             launched.nodes.len() + 1,
+            a.processes.name(),
             files.scenario.display(),
             launched.steps,
             if a.realtime { "realtime" } else { "lockstep" },
