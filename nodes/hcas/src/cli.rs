@@ -162,7 +162,7 @@ pub struct LaunchArgs {
     /// participant, per node), `per-uav` (each UAV's five nodes in one component
     /// container) or `one` (every UAV's nodes in one container). Every node stays a
     /// ROS 2 node of its own.
-    #[arg(long, value_name = "MODE", default_value = "per-uav", value_parser = hcas_ros_nodes::launch::Processes::parse)]
+    #[arg(long, value_name = "MODE", default_value = "per-node", value_parser = hcas_ros_nodes::launch::Processes::parse)]
     pub processes: hcas_ros_nodes::launch::Processes,
     /// A node not to start, e.g. `/uav1/dmpc_controller` (another process provides it).
     #[arg(long, value_name = "NODE")]

@@ -134,8 +134,7 @@ fn a_recorder_killed_with_sigkill_leaves_all_but_its_last_second() {
     let _guard = Guard(child.id());
     wait_for_data(&path);
     let nodes = children(child.id());
-    // `--processes per-uav`, the default: a container per UAV and the simulator.
-    assert_eq!(nodes.len(), 6, "5 UAV containers + sensing_sim: {nodes:?}");
+    assert_eq!(nodes.len(), 26, "5 UAVs × 5 nodes + sensing_sim: {nodes:?}");
     let killed_at = wall_ns();
     kill(child.id() as i32, libc::SIGKILL);
     let _ = child.wait();
@@ -151,7 +150,7 @@ fn a_recorder_killed_with_sigkill_leaves_all_but_its_last_second() {
     }
     assert!(
         alive.is_empty(),
-        "{} of 6 node processes still ran 30 s after their launcher was killed: {alive:?}",
+        "{} of 26 nodes still ran 30 s after their launcher was killed: {alive:?}",
         alive.len()
     );
     assert!(

@@ -95,7 +95,7 @@ pub struct LaunchConfig {
     /// Realtime: start a node again [`RESPAWN_DELAY`] after it exits early, as
     /// `ros2 launch`'s `respawn=True` does (refused in lockstep, see the module docs).
     pub respawn: bool,
-    /// How the per-UAV nodes are put into processes ([`Processes::default`]: per UAV).
+    /// How the per-UAV nodes are put into processes ([`Processes::default`]: per node).
     pub processes: Processes,
 }
 
@@ -135,12 +135,12 @@ impl LaunchConfig {
 /// (RustDDS allows at most 120 per domain on a host).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Processes {
-    /// A process (and participant) per node: 5 per UAV.
+    /// A process (and participant) per node: 5 per UAV. The default.
+    #[default]
     PerNode,
     /// A component container per UAV holding its five nodes: 1 participant per UAV.
-    /// The default: the paper scenario runs lockstep about 1.5× as fast as
+    /// The paper scenario runs lockstep about 1.5–1.8× as fast as
     /// [`Processes::PerNode`] (docs/benchmarks.md).
-    #[default]
     PerUav,
     /// One component container holding every UAV's nodes.
     One,
