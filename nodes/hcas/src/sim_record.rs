@@ -43,8 +43,6 @@ pub struct SimRecorder {
     live: Option<(LiveServer, HashMap<String, LiveChannel>)>,
     /// Start and period of the paced run.
     pace: Option<(Instant, Duration)>,
-    /// Per UAV: the revision of the last `reference_path` written.
-    written_revisions: Vec<Option<u32>>,
     period_s: f64,
     speed_m_s: f64,
     regions: RegionParams,
@@ -104,7 +102,6 @@ impl SimRecorder {
             pace: sinks
                 .rate
                 .map(|r| (Instant::now(), Duration::from_secs_f64(period_s / r))),
-            written_revisions: vec![None; n],
             period_s,
             speed_m_s: params.sim.vehicle.speed_m_s,
             regions: params.sim.regions,
@@ -128,7 +125,7 @@ impl SimRecorder {
         if to_bag.is_none() && to_live.is_none() {
             return;
         }
-        let t = (step as f64 * self.period_s * 1e9).round() as u64;
+        let t = self.step_ns(step);
         let cdr = match hcas_msgs::cdr::to_bytes(m) {
             Ok(cdr) => cdr,
             Err(e) => {
@@ -157,6 +154,11 @@ impl SimRecorder {
                 .is_some_and(LiveChannel::wanted)
     }
 
+    /// Step k's sim time k·T in ns: the log and publish time of its messages.
+    fn step_ns(&self, k: u64) -> u64 {
+        (k as f64 * self.period_s * 1e9).round() as u64
+    }
+
     /// Waits for step k's time in a paced run, and gives the live clients the sim time.
     fn pace(&self, k: u64) {
         if let Some((start, period)) = self.pace {
@@ -166,7 +168,7 @@ impl SimRecorder {
             }
         }
         if let Some((server, _)) = &self.live {
-            server.set_time((k as f64 * self.period_s * 1e9).round() as u64);
+            server.set_time(self.step_ns(k));
         }
     }
 
@@ -199,7 +201,8 @@ impl SimRecorder {
         }
     }
 
-    /// `/viz` as sensing_sim draws it at k: the cmds of k−1, each path once per revision.
+    /// `/viz` as sensing_sim draws it at k: the cmds of k−1, each path when its revision
+    /// is new and every `REFERENCE_REDRAW_S`.
     fn viz(&mut self, r: &StepRecord) {
         let header = convert::header(r.step, self.period_s);
         let views: Vec<UavView> = r
@@ -252,7 +255,7 @@ impl RunObserver for SimRecorder {
             let o = u.outputs;
             // Once per revision, as `hcas launch`'s recorder writes it (and `/viz`
             // draws a path once per revision too).
-            if self.written_revisions[i] != Some(o.reference_revision) {
+            if self.references[i].as_ref().map(|m| m.revision) != Some(o.reference_revision) {
                 let rp = convert::reference_path_msg(
                     u.id,
                     k,
@@ -262,7 +265,6 @@ impl RunObserver for SimRecorder {
                     u.reference,
                 );
                 self.put(&uav_topic(u.id, topics::REFERENCE_PATH), k, &rp);
-                self.written_revisions[i] = Some(rp.revision);
                 self.references[i] = Some(rp);
             }
             self.put(
