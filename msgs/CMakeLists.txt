@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Obstacle.msg"
   "msg/ObstacleArray.msg"
   "msg/ReferencePath.msg"
+  "msg/ReferenceRevision.msg"
   "msg/Conflict.msg"
   "msg/ConflictStatus.msg"
   "msg/HeadingRateCommand.msg"

@@ -13,7 +13,7 @@ use std::io::{BufRead, Write};
 
 use hcas_msgs::msg::{
     Conflict, ConflictStatus, HeadingRateCommand, Intent, Obstacle, ObstacleArray, ReferencePath,
-    State2D, UavState,
+    ReferenceRevision, State2D, UavState,
 };
 use hcas_msgs::rosgraph_msgs::msg::Clock;
 use hcas_msgs::visualization_msgs::msg::MarkerArray;
@@ -63,6 +63,7 @@ fn line(text: &str) -> Result<serde_json::Value, String> {
         Obstacle,
         ObstacleArray,
         ReferencePath,
+        ReferenceRevision,
         State2D,
         UavState,
         Clock,

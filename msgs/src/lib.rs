@@ -4,7 +4,7 @@
 //! files, so the Rust structs cannot drift from what `rosidl` builds for rclpy and rclcpp:
 //! - [`msg`]: package `hcas_msgs`, from `msgs/msg/*.msg` (the source of truth of
 //!   DESIGN.md): [`msg::State2D`], [`msg::UavState`], [`msg::Obstacle`],
-//!   [`msg::ObstacleArray`], [`msg::ReferencePath`], [`msg::Conflict`],
+//!   [`msg::ObstacleArray`], [`msg::ReferencePath`], [`msg::ReferenceRevision`], [`msg::Conflict`],
 //!   [`msg::ConflictStatus`], [`msg::HeadingRateCommand`], [`msg::Intent`];
 //! - [`builtin_interfaces`], [`std_msgs`], [`rosgraph_msgs`], [`geometry_msgs`],
 //!   [`sensor_msgs`], [`visualization_msgs`]: the official ROS 2 Kilted definitions,

@@ -10,7 +10,7 @@ use hcas_msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus, KeyValu
 use hcas_msgs::geometry_msgs::msg::{Point, Pose, Quaternion, Vector3};
 use hcas_msgs::msg::{
     Conflict, ConflictStatus, HeadingRateCommand, Intent, Obstacle, ObstacleArray, ReferencePath,
-    State2D, UavState,
+    ReferenceRevision, State2D, UavState,
 };
 use hcas_msgs::rosgraph_msgs::msg::Clock;
 use hcas_msgs::sensor_msgs::msg::CompressedImage;
@@ -154,6 +154,12 @@ fn every_type_round_trips() {
             predicted_min_distance: 31.5,
             time_to_min: 1.2,
             blocks_path: true,
+        },
+        ReferenceRevision => ReferenceRevision {
+            header: header("world"),
+            uav_id: 3,
+            step: 91,
+            revision: u32::MAX,
         },
         ConflictStatus => ConflictStatus {
             header: header(""),

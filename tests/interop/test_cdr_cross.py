@@ -48,7 +48,7 @@ def test_every_type_crosses_both_ways(fixture_bag):
         "hcas_msgs/msg/" + n
         for n in [
             "Conflict", "ConflictStatus", "HeadingRateCommand", "Intent", "Obstacle",
-            "ObstacleArray", "ReferencePath", "State2D", "UavState",
+            "ObstacleArray", "ReferencePath", "ReferenceRevision", "State2D", "UavState",
         ]
     } <= types, sorted(types)
 

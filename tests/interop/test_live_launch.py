@@ -45,6 +45,7 @@ PER_UAV_TOPICS = {
     "state": "hcas_msgs/msg/UavState",
     "detections": "hcas_msgs/msg/ObstacleArray",
     "reference_path": "hcas_msgs/msg/ReferencePath",
+    "reference_revision": "hcas_msgs/msg/ReferenceRevision",
     "cmd/track": "hcas_msgs/msg/HeadingRateCommand",
     "conflicts": "hcas_msgs/msg/ConflictStatus",
     "cmd/dmpc": "hcas_msgs/msg/HeadingRateCommand",
@@ -59,11 +60,20 @@ GLOBAL_TOPICS = {
 }
 # params/paper.yaml: vehicle.max_heading_rate_rad_s.
 MAX_HEADING_RATE = 0.6
+# Deep enough for /fleet/intent (five messages a step) to hold 400 steps: a lockstep
+# launch does not wait for an rclpy subscriber, which may fall behind while it decodes.
 QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
     history=HistoryPolicy.KEEP_LAST,
-    depth=200,
+    depth=2000,
+)
+# reference_path is published when it changes, transient-local (as ROS 2 paths and maps).
+LATCHED_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
 )
 
 
@@ -166,14 +176,6 @@ def step_key(msg):
     return (stamp.sec, stamp.nanosec)
 
 
-def unstamped(fields):
-    """A reference path without its step and stamp (recorded at its revision's first
-    step, received every step); any other message unchanged."""
-    if "revision" not in fields:
-        return fields
-    return {k: v for k, v in fields.items() if k not in ("step", "header")}
-
-
 def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
     require_private_netns()
     steps, domain = 200, 61
@@ -183,7 +185,11 @@ def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
     try:
         for topic, type_name in topics.items():
             ros.node.create_subscription(
-                msg_class(type_name), topic, lambda raw, t=topic: received[t].append(raw), QOS, raw=True
+                msg_class(type_name),
+                topic,
+                lambda raw, t=topic: received[t].append(raw),
+                LATCHED_QOS if topic.endswith("/reference_path") else QOS,
+                raw=True,
             )
 
         def reset():
@@ -209,17 +215,20 @@ def test_rclpy_receives_every_topic_with_the_recorded_values(tmp_path):
     for topic, type_name in topics.items():
         cls = msg_class(type_name)
         got = [deserialize_message(raw, cls) for raw in received[topic]]
-        # /viz keeps only the newest picture (depth 1), /clock is one per step; every
-        # other topic is one message per step (and per UAV on /fleet/intent).
+        # /viz keeps only the newest picture (depth 1), /clock is one per step,
+        # reference_path one per revision; every other topic is one message per step
+        # (and per UAV on /fleet/intent).
         per_step = 5 if topic == "/fleet/intent" else 1
-        least = 10 if topic == "/viz" else steps * per_step // 2
+        least = 10 if topic == "/viz" else 1 if topic.endswith("/reference_path") else steps * per_step // 2
         if len(got) < least:
             problems.append(f"{topic}: rclpy received {len(got)} messages, expected at least {least}")
+        if topic.endswith("/reference_path") and len(got) > steps // 10:
+            problems.append(f"{topic}: {len(got)} messages in {steps} steps: not published on change only")
         for msg in got:
             candidates = recorded[topic].get(step_key(msg), [])
             if not candidates:
                 problems.append(f"{topic} {step_key(msg)}: received but not in the bag")
-            elif all(differences(unstamped(plain(msg)), unstamped(c), topic) for c in candidates):
+            elif all(differences(plain(msg), c, topic) for c in candidates):
                 problems += differences(plain(msg), candidates[0], f"{topic} {step_key(msg)}")[:5]
             if topic.endswith("/cmd") and not abs(msg.heading_rate) <= MAX_HEADING_RATE + 1e-12:
                 problems.append(f"{topic} step {msg.step}: |u| = {abs(msg.heading_rate)} > {MAX_HEADING_RATE}")
@@ -286,7 +295,11 @@ def expected_nodes():
 # What each node publishes (relative names in its namespace), checked in rclpy's graph.
 PUBLISHES = {
     "sensing_sim": {"/clock": "rosgraph_msgs/msg/Clock", "/viz": "visualization_msgs/msg/MarkerArray"},
-    "path_planner": {"reference_path": "hcas_msgs/msg/ReferencePath", "cmd/track": "hcas_msgs/msg/HeadingRateCommand"},
+    "path_planner": {
+        "reference_path": "hcas_msgs/msg/ReferencePath",
+        "reference_revision": "hcas_msgs/msg/ReferenceRevision",
+        "cmd/track": "hcas_msgs/msg/HeadingRateCommand",
+    },
     "conflict_detector": {"conflicts": "hcas_msgs/msg/ConflictStatus"},
     "dmpc_controller": {"cmd/dmpc": "hcas_msgs/msg/HeadingRateCommand"},
     "reactive_guard": {"cmd/reactive": "hcas_msgs/msg/HeadingRateCommand"},
@@ -315,6 +328,18 @@ def test_rclpy_graph_and_parameter_client_see_every_node(tmp_path):
         clock_types = dict(ros.node.get_topic_names_and_types()).get("/clock")
         if clock_types != ["rosgraph_msgs/msg/Clock"]:
             problems.append(f"/clock has the types {clock_types}")
+        # reference_path is offered transient-local: a subscriber that joins the running
+        # fleet late still gets the path in force (as `ros2 topic echo` does, which
+        # adapts its QoS to the publishers').
+        offered = [i.qos_profile.durability for i in ros.node.get_publishers_info_by_topic("/uav1/reference_path")]
+        if offered != [DurabilityPolicy.TRANSIENT_LOCAL]:
+            problems.append(f"/uav1/reference_path offered with durability {offered}")
+        ReferencePath = msg_class("hcas_msgs/msg/ReferencePath")
+        late = []
+        ros.node.create_subscription(ReferencePath, "/uav1/reference_path", late.append, LATCHED_QOS)
+        ros.spin_until(lambda: late, 30, "the reference path in force, subscribed late")
+        if not (late[0].uav_id == 1 and len(late[0].points) > 10 and late[0].spacing > 0):
+            problems.append(f"/uav1/reference_path, subscribed late: {late[0]}")
         for name, ns in sorted(want):
             pubs = dict(ros.node.get_publisher_names_and_types_by_node(name, ns))
             subs = dict(ros.node.get_subscriber_names_and_types_by_node(name, ns))

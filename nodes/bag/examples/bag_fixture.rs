@@ -21,7 +21,7 @@ use hcas_msgs::builtin_interfaces::msg::{Duration, Time};
 use hcas_msgs::geometry_msgs::msg::{Point, Pose, Quaternion, Vector3};
 use hcas_msgs::msg::{
     Conflict, ConflictStatus, HeadingRateCommand, Intent, Obstacle, ObstacleArray, ReferencePath,
-    State2D, UavState,
+    ReferenceRevision, State2D, UavState,
 };
 use hcas_msgs::rosgraph_msgs::msg::Clock;
 use hcas_msgs::sensor_msgs::msg::CompressedImage;
@@ -267,6 +267,17 @@ fn run(bag_path: &str, json_path: &str) -> Result<(), String> {
                 .map(|i| s2(i as f64 * 1.9, 0.5 * i as f64, 0.25))
                 .collect(),
             spacing: 2.046_338_193_854_653,
+        },
+    )?;
+    f.put(
+        "/uav1/reference_revision",
+        &reliable,
+        1,
+        &ReferenceRevision {
+            header: header(1, "world"),
+            uav_id: 1,
+            step: 1,
+            revision: 4_000_000_000,
         },
     )?;
     f.put(

@@ -36,6 +36,7 @@ pub const KNOWN_TYPES: &[KnownType] = known![
     hcas_msgs::msg::Obstacle,
     hcas_msgs::msg::ObstacleArray,
     hcas_msgs::msg::ReferencePath,
+    hcas_msgs::msg::ReferenceRevision,
     hcas_msgs::msg::State2D,
     hcas_msgs::msg::UavState,
     hcas_msgs::rosgraph_msgs::msg::Clock,

@@ -200,10 +200,11 @@ pub struct BagArgs {
 }
 
 /// What a run records, with `ros2 bag record`'s option names. By default every
-/// topic but `/viz` (a picture drawn from the other topics).
+/// topic but `/viz` and `/uav<i>/reference_revision` (drawn, or repeated, from the
+/// other topics).
 #[derive(Args)]
 pub struct RecordArgs {
-    /// Record every topic, `/viz` included.
+    /// Record every topic, `/viz` and `reference_revision` included.
     #[arg(short = 'a', long, conflicts_with_all = ["no_bag", "topics", "regex"])]
     pub all: bool,
     /// Record only these topics (with `--regex`, these and the matching ones).

@@ -62,7 +62,7 @@ impl SimRecorder {
         // boundary.
         let all: Vec<RecordTopic> = fleet_topics(&info.uav_ids)
             .into_iter()
-            .filter(|t| t.per_step)
+            .filter(|t| t.topic != hcas_ros_nodes::diagnostics::TOPIC)
             .collect();
         let definition = |t: &RecordTopic| {
             hcas_bag::known_type(t.type_name)
@@ -267,6 +267,11 @@ impl RunObserver for SimRecorder {
                 self.put(&uav_topic(u.id, topics::REFERENCE_PATH), k, &rp);
                 self.references[i] = Some(rp);
             }
+            self.put(
+                &uav_topic(u.id, topics::REFERENCE_REVISION),
+                k,
+                &convert::reference_revision_msg(u.id, k, t, o.reference_revision),
+            );
             self.put(
                 &uav_topic(u.id, topics::CMD_TRACK),
                 k,

@@ -157,6 +157,10 @@ fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
         assert!(b.channel(t).is_some(), "no {t}");
     }
     assert!(b.channel("/viz").is_none(), "/viz is left out by default");
+    assert!(
+        b.channel("/uav1/reference_revision").is_none(),
+        "reference_revision is left out by default"
+    );
     assert_eq!(b.channel("/uav1/state").unwrap().message_count, 61);
     assert_eq!(b.channel("/uav1/cmd").unwrap().message_count, 60);
     assert_eq!(b.channel("/fleet/intent").unwrap().message_count, 300);
@@ -185,6 +189,24 @@ fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
     assert_eq!(all_table, table);
     let b = hcas_bag::Bag::open(&all_bag).unwrap();
     assert_eq!(b.channel("/viz").unwrap().message_count, 60);
+    // and reference_revision: every step, the revision of the newest path recorded.
+    let paths = b
+        .decode::<hcas_msgs::msg::ReferencePath>("/uav3/reference_path")
+        .unwrap();
+    let revisions = b
+        .decode::<hcas_msgs::msg::ReferenceRevision>("/uav3/reference_revision")
+        .unwrap();
+    assert_eq!(revisions.len(), 60);
+    for (k, r) in revisions.iter().enumerate() {
+        let newest = paths.iter().rfind(|p| p.msg.step <= k as u64).unwrap();
+        assert_eq!(
+            (r.msg.step, r.msg.revision),
+            (k as u64, newest.msg.revision)
+        );
+    }
+    assert!(revisions.last().unwrap().msg.revision > 0, "UAV 3 replans");
+    // Replayed against the recorded revisions (not rebuilt ones), nothing differs.
+    assert_replays_unchanged(&LAYERS[..3], 3, &[], all_bag.to_str().unwrap(), 60);
     let states = b.decode::<hcas_msgs::msg::UavState>("/uav2/state").unwrap();
     for (k, s) in states.iter().enumerate() {
         assert_eq!(s.msg.step, k as u64);

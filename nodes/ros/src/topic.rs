@@ -47,6 +47,13 @@ pub fn reliable(depth: usize) -> QosProfile {
         })
 }
 
+/// The QoS of a topic published when it changes (`reference_path`): as [`reliable`]
+/// but transient-local, the ROS 2 convention for paths and maps, so that a reader
+/// matched late still gets the writer's newest `depth` messages.
+pub fn latched(depth: usize) -> QosProfile {
+    reliable(depth).durability(Durability::TransientLocal)
+}
+
 /// A typed publisher on a resolved (namespaced, remapped) topic.
 pub struct Publisher<M: RosMessage> {
     // Field order is drop order: the writer goes before the participant.

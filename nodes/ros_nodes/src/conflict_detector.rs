@@ -1,6 +1,7 @@
 //! The `conflict_detector` node: [`hcas_stack::stack::DetectorStage`] over DDS.
 //!
-//! Reads `state`, `detections`, `cmd/track`, `reference_path` (of step k) and
+//! Reads `state`, `detections`, `cmd/track`, `reference_revision` (of step k), the
+//! `reference_path` of that revision (published on change, transient-local) and
 //! `/fleet/intent` (of k−1); publishes `conflicts`. Realtime: on each `state`, with
 //! the newest of the others.
 
@@ -20,6 +21,7 @@ const STATE: Input<msg::UavState> = Input::new(topics::STATE);
 const DETECTIONS: Input<msg::ObstacleArray> = Input::new(topics::DETECTIONS);
 const CMD_TRACK: Input<msg::HeadingRateCommand> = Input::new(topics::CMD_TRACK);
 const REFERENCE_PATH: Input<msg::ReferencePath> = Input::new(topics::REFERENCE_PATH);
+const REFERENCE_REVISION: Input<msg::ReferenceRevision> = Input::new(topics::REFERENCE_REVISION);
 const FLEET_INTENT: Input<msg::Intent> = Input::new(topics::FLEET_INTENT);
 const CONFLICTS: Output<msg::ConflictStatus> = Output::new(topics::CONFLICTS);
 
@@ -32,7 +34,10 @@ pub const SPEC: NodeSpec = NodeSpec {
         STATE.spec(Role::Step(Realtime::Trigger)).resend(),
         DETECTIONS.spec(Role::Step(Realtime::Newest)),
         CMD_TRACK.spec(Role::Step(Realtime::Newest)).resend(),
-        REFERENCE_PATH.spec(Role::Step(Realtime::Newest)),
+        REFERENCE_REVISION.spec(Role::Step(Realtime::NewestIfAny)),
+        REFERENCE_PATH.spec(Role::Latched {
+            revision: topics::REFERENCE_REVISION,
+        }),
         FLEET_INTENT.spec(Role::FleetPrevious),
     ],
     outputs: &[CONFLICTS.spec(Depth::Step, false)],

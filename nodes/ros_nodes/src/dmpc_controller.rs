@@ -1,6 +1,7 @@
 //! The `dmpc_controller` node: [`hcas_stack::stack::DmpcStage`] over DDS.
 //!
-//! Reads `state`, `detections`, `conflicts`, `reference_path` (of step k) and
+//! Reads `state`, `detections`, `conflicts`, `reference_revision` (of step k), the
+//! `reference_path` of that revision (published on change, transient-local) and
 //! `/fleet/intent` (of k−1); publishes `cmd/dmpc` (`valid = false` while no conflict
 //! is flagged, so the arbiter never waits for it). Realtime: on each `conflicts`
 //! (it follows `state` of the same step), with the newest of the others.
@@ -21,6 +22,7 @@ const STATE: Input<msg::UavState> = Input::new(topics::STATE);
 const DETECTIONS: Input<msg::ObstacleArray> = Input::new(topics::DETECTIONS);
 const CONFLICTS: Input<msg::ConflictStatus> = Input::new(topics::CONFLICTS);
 const REFERENCE_PATH: Input<msg::ReferencePath> = Input::new(topics::REFERENCE_PATH);
+const REFERENCE_REVISION: Input<msg::ReferenceRevision> = Input::new(topics::REFERENCE_REVISION);
 const FLEET_INTENT: Input<msg::Intent> = Input::new(topics::FLEET_INTENT);
 const CMD_DMPC: Output<msg::HeadingRateCommand> = Output::new(topics::CMD_DMPC);
 
@@ -31,7 +33,10 @@ pub const SPEC: NodeSpec = NodeSpec {
         STATE.spec(Role::Step(Realtime::Newest)),
         DETECTIONS.spec(Role::Step(Realtime::Newest)),
         CONFLICTS.spec(Role::Step(Realtime::Trigger)).resend(),
-        REFERENCE_PATH.spec(Role::Step(Realtime::Newest)),
+        REFERENCE_REVISION.spec(Role::Step(Realtime::NewestIfAny)),
+        REFERENCE_PATH.spec(Role::Latched {
+            revision: topics::REFERENCE_REVISION,
+        }),
         FLEET_INTENT.spec(Role::FleetPrevious),
     ],
     outputs: &[CMD_DMPC.spec(Depth::Step, false)],

@@ -6,16 +6,20 @@
 //! | node | namespace | subscribes | publishes |
 //! |---|---|---|---|
 //! | `sensing_sim` | `/` | `/uav<i>/cmd` (all i), `/uav<i>/reference_path` (for `/viz`) | `/clock`, `/uav<i>/state`, `/uav<i>/detections`, `/world/truth`, `/viz` |
-//! | `path_planner` | `/uav<i>` | `state`, `detections` | `reference_path`, `cmd/track` |
-//! | `conflict_detector` | `/uav<i>` | `state`, `detections`, `cmd/track`, `reference_path`, `/fleet/intent` | `conflicts` |
-//! | `dmpc_controller` | `/uav<i>` | `state`, `detections`, `conflicts`, `reference_path`, `/fleet/intent` | `cmd/dmpc` |
+//! | `path_planner` | `/uav<i>` | `state`, `detections` | `reference_path` (on change), `reference_revision`, `cmd/track` |
+//! | `conflict_detector` | `/uav<i>` | `state`, `detections`, `cmd/track`, `reference_revision`, `reference_path`, `/fleet/intent` | `conflicts` |
+//! | `dmpc_controller` | `/uav<i>` | `state`, `detections`, `conflicts`, `reference_revision`, `reference_path`, `/fleet/intent` | `cmd/dmpc` |
 //! | `reactive_guard` | `/uav<i>` | `state`, `detections`, `conflicts`, `/fleet/intent` | `cmd/reactive` |
 //! | `arbiter` | `/uav<i>` | `state`, `conflicts`, `cmd/track`, `cmd/dmpc`, `cmd/reactive` | `cmd`, `/fleet/intent` |
 //!
-//! Two departures from DESIGN.md's table, both because the layer needs the input:
+//! Three departures from DESIGN.md's table. Two because the layer needs the input:
 //! the detector reads `reference_path` (the outer flag checks static obstacles
 //! against the path in force), and the arbiter reads `state` (the intent it
-//! broadcasts starts from the state at k).
+//! broadcasts starts from the state at k). One for the size of a run's traffic and
+//! bags: `reference_path` is published when it changes (transient-local, as ROS 2
+//! publishes paths and maps), not every step, and the per-step `reference_revision`
+//! (`hcas_msgs/msg/ReferenceRevision`) tells lockstep readers which revision step k
+//! uses, so they know whether to wait for a new one.
 //!
 //! **Stepping** (parameter `stepping.mode`, see [`host`]): in `lockstep` each
 //! node runs step k once its inputs stamped k (intents k−1) are in, so a DDS run
@@ -30,7 +34,8 @@
 //! `cmd` `stepping.deadline_s` after `state` with the best layer that answered,
 //! falling back down the priority order (tracking answers always).
 //!
-//! **QoS**: reliable, volatile, keep-last on both ends; depths in [`topics`].
+//! **QoS**: reliable, volatile, keep-last on both ends (`reference_path`
+//! transient-local); depths in [`topics`].
 //!
 //! Each binary (`sensing_sim`, `path_planner`, …) takes the ROS 2 command line
 //! (`--ros-args -r __ns:=/uav1 --params-file params/paper.yaml -p uav_id:=1 …`);

@@ -26,6 +26,7 @@ pub fn with_type<V: TypeVisitor>(type_name: &str, visit: V) -> Option<V::Output>
         msg::ObstacleArray,
         msg::UavState,
         msg::ReferencePath,
+        msg::ReferenceRevision,
         msg::HeadingRateCommand,
         msg::ConflictStatus,
         msg::Intent,
@@ -66,13 +67,16 @@ pub trait Stamped {
     fn check(&self) -> Result<(), ConvertError> {
         Ok(())
     }
-    /// Published every step but recorded once per change (`reference_path`): the
-    /// recorders write a message only when its [`Stamped::revision`] differs from the
-    /// last one written from the same publisher, and replays repeat each recorded
-    /// message for the steps it stayed in force ([`Stamped::in_force_at`]).
+    /// In force until the next one (`reference_path`): published and recorded once per
+    /// change. The recorders write a message only when its [`Stamped::revision`]
+    /// differs from the last one written from the same publisher (older bags, whose
+    /// planners published the path every step, thus record it once per change too),
+    /// and replays repeat each recorded message for the steps it stayed in force
+    /// ([`Stamped::in_force_at`]).
     const RECORDED_ON_CHANGE: bool = false;
-    /// What identifies the content of a [`Stamped::RECORDED_ON_CHANGE`] message: two
-    /// messages with the same revision differ only in their step and stamp.
+    /// What identifies the content of a [`Stamped::RECORDED_ON_CHANGE`] message (two
+    /// messages with the same revision differ only in their step and stamp), and the
+    /// revision a `reference_revision` message says is in force.
     fn revision(&self) -> Option<u32> {
         None
     }
@@ -86,15 +90,26 @@ pub trait Stamped {
     }
 }
 
+/// [`Stamped::stamp`] and [`Stamped::step_key`] of an hcas message: its header's
+/// stamp, its `step` and `uav_id`.
+macro_rules! header_and_step {
+    () => {
+        fn stamp(&self) -> Option<&Time> {
+            Some(&self.header.stamp)
+        }
+        fn step_key(&self) -> Option<StepKey> {
+            Some(StepKey {
+                step: self.step,
+                uav_id: self.uav_id,
+            })
+        }
+    };
+}
+
 macro_rules! stamped_by_header {
     ($($t:ty => $check:path),*) => {
         $(impl Stamped for $t {
-            fn stamp(&self) -> Option<&Time> {
-                Some(&self.header.stamp)
-            }
-            fn step_key(&self) -> Option<StepKey> {
-                Some(StepKey { step: self.step, uav_id: self.uav_id })
-            }
+            header_and_step!();
             fn check(&self) -> Result<(), ConvertError> {
                 $check(self)
             }
@@ -110,15 +125,7 @@ stamped_by_header!(
 );
 
 impl Stamped for hcas_msgs::msg::ReferencePath {
-    fn stamp(&self) -> Option<&Time> {
-        Some(&self.header.stamp)
-    }
-    fn step_key(&self) -> Option<StepKey> {
-        Some(StepKey {
-            step: self.step,
-            uav_id: self.uav_id,
-        })
-    }
+    header_and_step!();
     fn check(&self) -> Result<(), ConvertError> {
         validate::reference_path(self)
     }
@@ -132,6 +139,24 @@ impl Stamped for hcas_msgs::msg::ReferencePath {
         m.header.stamp = hcas_stack::convert::step_time(step, period_s);
         Some(m)
     }
+}
+
+impl Stamped for hcas_msgs::msg::ReferenceRevision {
+    header_and_step!();
+    fn revision(&self) -> Option<u32> {
+        Some(self.revision)
+    }
+}
+
+/// The `reference_revision` message of step `k` that names `path`'s revision: what
+/// `path_planner` publishes at k while `path` is in force, and what replays give a
+/// node when the bag did not record `reference_revision`.
+pub fn revision_in_force(
+    path: &hcas_msgs::msg::ReferencePath,
+    k: u64,
+    period_s: f64,
+) -> hcas_msgs::msg::ReferenceRevision {
+    hcas_stack::convert::reference_revision_msg(path.uav_id, k, period_s, path.revision)
 }
 
 impl Stamped for hcas_msgs::rosgraph_msgs::msg::Clock {
@@ -171,6 +196,8 @@ pub trait AnyMessage: Any + Debug + Send + Sync {
     fn to_json(&self) -> serde_json::Value;
     /// See [`Stamped::in_force_at`].
     fn in_force_at(&self, step: u64, period_s: f64) -> Option<Message>;
+    /// See [`Stamped::revision`].
+    fn revision(&self) -> Option<u32>;
 }
 
 impl<M: RosMessage + Stamped> AnyMessage for M {
@@ -191,6 +218,9 @@ impl<M: RosMessage + Stamped> AnyMessage for M {
     }
     fn in_force_at(&self, step: u64, period_s: f64) -> Option<Message> {
         Stamped::in_force_at(self, step, period_s).map(|m| Arc::new(m) as Message)
+    }
+    fn revision(&self) -> Option<u32> {
+        Stamped::revision(self)
     }
 }
 

@@ -7,7 +7,13 @@
 //! [`crate::messages::Stamped::RECORDED_ON_CHANGE`]) is given, and compared, at every
 //! step as the live node published it: the newest recorded message of that step or
 //! before, restamped ([`crate::messages::Stamped::in_force_at`]); a bag that recorded
-//! it every step reads the same.
+//! it every step reads the same. `reference_revision`, which recordings leave out by
+//! default, is rebuilt where the bag lacks it: at each step, the revision of the
+//! `reference_path` in force ([`crate::messages::revision_in_force`]).
+//!
+//! Older bags, of planners that published `reference_path` every step, replay as
+//! newer ones: a recorded repeat of the revision in force is not an output the
+//! replayed planner must publish again.
 //!
 //! A step of the run that cannot be compared is skipped and named with its reason: an
 //! input of it not recorded (or recorded but rejected), or an output of it not
@@ -28,7 +34,7 @@ use crate::arbiter::ArbiterNode;
 use crate::conflict_detector::ConflictDetectorNode;
 use crate::dmpc_controller::DmpcControllerNode;
 use crate::host::{Inbox, Offer, Outputs, StepNode, Stepping};
-use crate::messages::{decode_cdr, recorded_on_change, Message};
+use crate::messages::{decode_cdr, recorded_on_change, revision_in_force, Message};
 use crate::params::{
     ArbiterNodeParams, DetectorNodeParams, DmpcNodeParams, PlannerNodeParams, ReactiveNodeParams,
     UavCommon,
@@ -134,29 +140,42 @@ fn recorded_by_step(
     topics: &[String],
 ) -> Result<Vec<BTreeMap<u64, Message>>> {
     let mut by_step: Vec<BTreeMap<u64, Message>> = vec![BTreeMap::new(); topics.len()];
-    let names: Vec<&str> = topics.iter().map(String::as_str).collect();
+    // A topic the bag lacks has no messages (a `reference_revision` is rebuilt).
+    let names: Vec<&str> = topics
+        .iter()
+        .map(String::as_str)
+        .filter(|t| run.bag.channel(t).is_some())
+        .collect();
     for m in run.bag.messages(Some(&names))? {
         let m = m?;
-        let Some(i) = topics.iter().position(|n| *n == m.channel.topic) else {
+        // A topic may be asked for twice (`reference_path`, and the revisions rebuilt
+        // from it).
+        let wanted: Vec<usize> = (0..topics.len())
+            .filter(|&i| topics[i] == m.channel.topic)
+            .collect();
+        if wanted.is_empty() {
             continue;
-        };
+        }
         let msg = decode(
             run.bag.path(),
             &m.channel.topic,
             &m.channel.type_name,
             &m.data,
         )?;
-        if let Some(key) = msg
+        let Some(key) = msg
             .step_key()
             .filter(|k| k.uav_id == run.uav && k.step <= run.steps)
-        {
+        else {
+            continue;
+        };
+        for i in wanted {
             match by_step[i].entry(key.step) {
                 std::collections::btree_map::Entry::Vacant(e) => {
-                    e.insert(msg);
+                    e.insert(msg.clone());
                 }
                 std::collections::btree_map::Entry::Occupied(mut e) => {
                     if e.get().check().is_err() && msg.check().is_ok() {
-                        e.insert(msg);
+                        e.insert(msg.clone());
                     }
                 }
             }
@@ -174,6 +193,21 @@ fn in_force(recorded: &BTreeMap<u64, Message>, k: u64, period_s: f64) -> Option<
     } else {
         m.in_force_at(k, period_s)
     }
+}
+
+/// The `reference_revision` of step `k` rebuilt from `paths`, the recorded
+/// `reference_path` messages of the UAV by step.
+fn derived_revision(paths: &BTreeMap<u64, Message>, k: u64, period_s: f64) -> Option<Message> {
+    let (_, m) = paths.range(..=k).next_back()?;
+    let path = m.as_any().downcast_ref::<hcas_msgs::msg::ReferencePath>()?;
+    Some(std::sync::Arc::new(revision_in_force(path, k, period_s)) as Message)
+}
+
+/// Whether the bag lacks `topic`, a `reference_revision` topic the replay then
+/// rebuilds ([`derived_revision`]).
+fn rebuilt(run: &RecordedRun<'_>, topic: &str, type_name: &str) -> bool {
+    type_name == <hcas_msgs::msg::ReferenceRevision as hcas_msgs::RosMessage>::TYPE_NAME
+        && run.bag.channel(topic).is_none_or(|c| c.message_count == 0)
 }
 
 fn replay<N: StepNode>(
@@ -205,10 +239,18 @@ fn replay<N: StepNode>(
         .iter()
         .map(|o| recorded_on_change(o.type_name))
         .collect();
+    let out_rebuilt: Vec<bool> = spec
+        .outputs
+        .iter()
+        .zip(&out_names)
+        .map(|(o, n)| rebuilt(run, n, o.type_name))
+        .collect();
     let recorded = recorded_by_step(run, &out_names)?;
     // The steps to compare: up to the last with a recorded first output published
     // every step.
-    let first = out_on_change.iter().position(|c| !c).unwrap_or(0);
+    let first = (0..out_on_change.len())
+        .position(|i| !out_on_change[i] && !out_rebuilt[i])
+        .unwrap_or(0);
     let Some(&last) = recorded[first].keys().next_back() else {
         bail!(
             "{}: no {} of UAV {} recorded: nothing to compare",
@@ -218,16 +260,28 @@ fn replay<N: StepNode>(
         );
     };
     // The inputs recorded once per change, all read first: each step gets the one in
-    // force.
+    // force. A `reference_revision` the bag lacks is rebuilt from the same UAV's
+    // `reference_path`.
     let on_change: Vec<usize> = (0..spec.inputs.len())
-        .filter(|&i| recorded_on_change(spec.inputs[i].type_name))
+        .filter(|&i| {
+            let t = spec.inputs[i].type_name;
+            recorded_on_change(t) || rebuilt(run, &names[i], t)
+        })
         .collect();
-    let on_change_names: Vec<String> = on_change.iter().map(|&i| names[i].clone()).collect();
+    let source = |i: usize| {
+        if recorded_on_change(spec.inputs[i].type_name) {
+            names[i].clone()
+        } else {
+            recorded_topic(run.uav, crate::topics::REFERENCE_PATH)
+        }
+    };
+    let on_change_names: Vec<String> = on_change.iter().map(|&i| source(i)).collect();
     let on_change_inputs = recorded_by_step(run, &on_change_names)?
         .into_iter()
         .zip(&on_change)
         .map(|(by_step, &input)| OnChangeInput {
             input,
+            rebuilt: !recorded_on_change(spec.inputs[input].type_name),
             by_step,
             next: 0,
         })
@@ -241,6 +295,7 @@ fn replay<N: StepNode>(
         period_s,
         recorded,
         out_on_change,
+        out_rebuilt,
         out_names,
         on_change_inputs,
         rejected: BTreeMap::new(),
@@ -289,6 +344,8 @@ fn replay<N: StepNode>(
 /// An input recorded once per change, given step by step.
 struct OnChangeInput {
     input: usize,
+    /// A `reference_revision` rebuilt from `by_step`, the recorded `reference_path`.
+    rebuilt: bool,
     by_step: BTreeMap<u64, Message>,
     /// The next step to give it for.
     next: u64,
@@ -306,6 +363,8 @@ struct Replay<'a, N: StepNode> {
     recorded: Vec<BTreeMap<u64, Message>>,
     /// By output: recorded once per change.
     out_on_change: Vec<bool>,
+    /// By output: a `reference_revision` the bag lacks, rebuilt.
+    out_rebuilt: Vec<bool>,
     out_names: Vec<String>,
     on_change_inputs: Vec<OnChangeInput>,
     /// Recorded inputs the node would not take, by step: the first reason of each.
@@ -349,7 +408,12 @@ impl<N: StepNode> Replay<'_, N> {
                 let c = &mut self.on_change_inputs[j];
                 let (input, k) = (c.input, c.next);
                 c.next += 1;
-                if let Some(m) = in_force(&c.by_step, k, self.period_s) {
+                let m = if c.rebuilt {
+                    derived_revision(&c.by_step, k, self.period_s)
+                } else {
+                    in_force(&c.by_step, k, self.period_s)
+                };
+                if let Some(m) = m {
                     self.offer(input, m, k)?;
                 }
             }
@@ -382,6 +446,9 @@ impl<N: StepNode> Replay<'_, N> {
                 .ok_or_else(|| anyhow!("{}: output {topic} is not declared", spec.name))?;
             let rec = if self.out_on_change[i] {
                 in_force(&self.recorded[i], k, self.period_s)
+            } else if self.out_rebuilt[i] {
+                let paths = (0..spec.outputs.len()).find(|&j| self.out_on_change[j]);
+                paths.and_then(|j| derived_revision(&self.recorded[j], k, self.period_s))
             } else {
                 self.recorded[i].get(&k).cloned()
             };
@@ -409,7 +476,7 @@ impl<N: StepNode> Replay<'_, N> {
             })
             .or_else(|| {
                 (0..self.recorded.len())
-                    .find(|i| !published.contains(i) && self.recorded[*i].contains_key(&k))
+                    .find(|&i| !published.contains(&i) && self.recorded_new(i, k))
                     .map(|i| format!("{}: recorded a message, replayed none", self.out_names[i]))
             });
         if let Some(d) = difference {
@@ -417,6 +484,22 @@ impl<N: StepNode> Replay<'_, N> {
         }
         self.out.compared += 1;
         Ok(())
+    }
+
+    /// Whether output `i` recorded a message of step `k` that the node had to publish:
+    /// any, but for a topic recorded once per change only a new revision (older bags
+    /// recorded the revision in force every step).
+    fn recorded_new(&self, i: usize, k: u64) -> bool {
+        let Some(m) = self.recorded[i].get(&k) else {
+            return false;
+        };
+        if !self.out_on_change[i] {
+            return true;
+        }
+        let before = k
+            .checked_sub(1)
+            .and_then(|b| self.recorded[i].range(..=b).next_back());
+        before.is_none_or(|(_, b)| b.revision() != m.revision())
     }
 
     /// Skips the step waited for (an input of it is missing), then runs what is ready.

@@ -5,18 +5,19 @@
 //! - **Topics**: [`fleet_topics`] of the scenario's fleet (those its
 //!   [`crate::topic_filter::TopicFilter`] keeps): `/clock`, `/world/truth`,
 //!   `/viz`, `/fleet/intent` and per UAV `state`, `detections`, `reference_path`,
-//!   `cmd/track`, `conflicts`, `cmd/dmpc`, `cmd/reactive`, `cmd`; last `/diagnostics`
-//!   (what each node rejected, [`crate::diagnostics`]).
+//!   `reference_revision`, `cmd/track`, `conflicts`, `cmd/dmpc`, `cmd/reactive`,
+//!   `cmd`; last `/diagnostics` (what each node rejected, [`crate::diagnostics`]).
 //! - **QoS**: the readers are reliable, volatile, keep-last like the nodes' (see
-//!   [`crate::topics`]), with a deeper reader cache ([`READER_DEPTH`]) so that a
+//!   [`crate::topics`]; transient-local for `reference_path`), with a deeper reader cache ([`READER_DEPTH`]) so that a
 //!   recorder busy compressing a chunk never loses a sample; the channel metadata
 //!   `offered_qos_profiles` carries the publishers' QoS (the nodes' depth; `/clock`
 //!   as [`hcas_ros::clock::clock_publisher_qos`]).
 //! - **Bytes**: each message is re-encoded with [`hcas_msgs::cdr::to_bytes`], which
 //!   gives the publisher's CDR byte for byte (plain CDR, little endian).
-//! - **Once per change**: `reference_path`, published every step, is written once per
-//!   revision of each publisher ([`Stamped::RECORDED_ON_CHANGE`]); replays repeat it
-//!   for the steps it stayed in force.
+//! - **Once per change**: `reference_path` is written once per revision of each
+//!   publisher ([`Stamped::RECORDED_ON_CHANGE`]; so are the repeats of a resend, and
+//!   of planners that published it every step); replays repeat it for the steps it
+//!   stayed in force.
 //! - **Times**: log time = when the recorder received it (wall clock, ns), publish
 //!   time = the DDS source timestamp (the receive time when the writer sent none).
 //! - **Start** (the startup race): every topic is subscribed first; once each has a
@@ -32,9 +33,9 @@
 //!   while its process lives, so the run may not end before the recorder has every
 //!   sample. With a handshake the simulator, after its final state (step N), publishes
 //!   that step's sim time on [`topics::RECORDING`]; once every publisher of every
-//!   recorded topic has delivered a message stamped at least that ([`Stamped`];
-//!   reliable readers deliver each writer's samples in order, so nothing before it is
-//!   missing), the recorder answers with the same stamp on [`topics::RECORDED`], and
+//!   recorded per-step topic has delivered a message stamped at least that
+//!   ([`Stamped`]; reliable readers deliver each writer's samples in order, so
+//!   nothing before it is missing), the recorder answers with the same stamp on [`topics::RECORDED`], and
 //!   only then does the simulator exit and the launcher stop the other nodes.
 //! - **Stop**: [`Recorder::finish`] keeps receiving until the topics are quiet
 //!   ([`QUIET`]) and finishes the file (summary, indexes, footer); a topic that had not
@@ -118,7 +119,8 @@ pub struct RecordTopic {
     /// The QoS its publishers offer (the channel's `offered_qos_profiles`).
     pub offered: QosDescription,
     /// Its publishers publish every step, so the end handshake waits for the run's
-    /// last step on it (not so `/diagnostics`, published when counts change).
+    /// last step on it (not so `/diagnostics`, published when counts change, nor
+    /// `reference_path`, published when the path changes).
     pub per_step: bool,
     /// Written to the bag; `false`: only served live.
     pub in_bag: bool,
@@ -127,13 +129,25 @@ pub struct RecordTopic {
 impl RecordTopic {
     /// Output `o` on `topic`, in a fleet of `fleet_len` UAVs.
     fn declared(topic: String, o: &OutputSpec, fleet_len: usize) -> Self {
+        let depth = o.depth.of(fleet_len) as u64;
         Self {
             topic,
             type_name: o.type_name,
-            offered: QosDescription::reliable(o.depth.of(fleet_len) as u64),
-            per_step: true,
+            offered: if o.latched {
+                QosDescription::transient_local(depth)
+            } else {
+                QosDescription::reliable(depth)
+            },
+            per_step: !o.latched,
             in_bag: true,
         }
+    }
+
+    /// Whether its publishers are transient-local (published when it changes): the
+    /// recorder's reader is too, so it gets the message in force however late it
+    /// matched.
+    fn latched(&self) -> bool {
+        self.offered.durability == hcas_bag::qos::Durability::TransientLocal
     }
 
     /// `/diagnostics`, which every node publishes ([`crate::diagnostics`]).
@@ -362,6 +376,7 @@ impl<M: RosMessage + Stamped> AnySubscription for Arc<Subscription<M>> {
 struct Subscribe<'a> {
     node: &'a mut RosNode<()>,
     topic: &'a str,
+    latched: bool,
 }
 
 impl TypeVisitor for Subscribe<'_> {
@@ -369,7 +384,14 @@ impl TypeVisitor for Subscribe<'_> {
     fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
         let sub = self
             .node
-            .subscription::<M>(self.topic, READER_DEPTH)
+            .subscription_with_qos::<M>(
+                self.topic,
+                if self.latched {
+                    hcas_ros::latched(READER_DEPTH)
+                } else {
+                    hcas_ros::reliable(READER_DEPTH)
+                },
+            )
             .with_context(|| format!("recorder: subscribe to {} ({})", self.topic, M::TYPE_NAME))?;
         Ok(Box::new(Arc::new(sub)))
     }
@@ -518,6 +540,7 @@ async fn record(
             Subscribe {
                 node: &mut node,
                 topic: &t.topic,
+                latched: t.latched(),
             },
         )
         .expect("probed")?;

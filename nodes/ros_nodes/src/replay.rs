@@ -4,8 +4,9 @@
 //! - One publisher per replayed channel, typed by the channel's schema (the types
 //!   of [`crate::messages::with_type`]); each message is decoded from its CDR and
 //!   published, so the subscribers get the recorded bytes.
-//! - QoS: reliable, volatile, keep-last with the depth of the channel's
-//!   `offered_qos_profiles` (10 when it has none).
+//! - QoS: reliable, keep-last with the depth and durability of the channel's
+//!   `offered_qos_profiles` (volatile, 10 when it has none): `reference_path`, recorded
+//!   transient-local, is replayed so.
 //! - Timing: message i goes out at `start + (log_time_i − log_time_0) / rate`.
 //! - `/clock`: replayed from the bag's `/clock` channel whenever it has one, also when
 //!   `topics` leaves it out (the time of the replayed data), unless `clock` is false.
@@ -106,6 +107,7 @@ struct MakePublisher<'a> {
     node: &'a mut RosNode<()>,
     topic: &'a str,
     depth: usize,
+    latched: bool,
 }
 
 impl TypeVisitor for MakePublisher<'_> {
@@ -113,7 +115,14 @@ impl TypeVisitor for MakePublisher<'_> {
     fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
         let p = self
             .node
-            .publisher::<M>(self.topic, self.depth)
+            .publisher_with_qos::<M>(
+                self.topic,
+                if self.latched {
+                    hcas_ros::latched(self.depth)
+                } else {
+                    hcas_ros::reliable(self.depth)
+                },
+            )
             .with_context(|| format!("replay: publish on {} ({})", self.topic, M::TYPE_NAME))?;
         Ok(Box::new(p))
     }
@@ -175,12 +184,13 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
     let mut pubs: BTreeMap<u16, Box<dyn AnyPublisher>> = BTreeMap::new();
     let mut live_channels: BTreeMap<u16, hcas_live::LiveChannel> = BTreeMap::new();
     for c in &selected {
-        let depth = c
-            .qos()
-            .ok()
-            .and_then(|q| q.first().map(|q| q.depth as usize))
+        let offered = c.qos().ok().and_then(|q| q.first().copied());
+        let depth = offered
+            .map(|q| q.depth as usize)
             .filter(|&d| d > 0)
             .unwrap_or(10);
+        let latched =
+            offered.is_some_and(|q| q.durability == hcas_bag::qos::Durability::TransientLocal);
         let topic = cfg
             .remaps
             .iter()
@@ -192,6 +202,7 @@ pub async fn replay(bag: &Bag, cfg: &ReplayConfig, shutdown: &Shutdown) -> Resul
                 node: &mut node,
                 topic,
                 depth,
+                latched,
             },
         )
         .ok_or_else(|| {

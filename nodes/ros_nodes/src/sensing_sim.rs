@@ -96,7 +96,10 @@ pub async fn run(mut node: RosNode<SimNodeParams>) -> Result<()> {
             state: node.publisher(&uav_topic(u.id, STATE_OUT.topic), DEPTH)?,
             detections: node.publisher(&uav_topic(u.id, DETECTIONS_OUT.topic), DEPTH)?,
             cmd: node.subscription(&uav_topic(u.id, CMD), DEPTH)?,
-            reference: node.subscription(&uav_topic(u.id, REFERENCE_PATH), DEPTH)?,
+            reference: node.subscription_with_qos(
+                &uav_topic(u.id, REFERENCE_PATH),
+                hcas_ros::latched(DEPTH),
+            )?,
         });
     }
     let cmd_topics: Vec<String> = io.iter().map(|u| u.cmd.topic().to_string()).collect();

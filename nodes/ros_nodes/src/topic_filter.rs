@@ -1,8 +1,9 @@
 //! Which of a launch's topics a recording keeps, with `ros2 bag record`'s options:
 //! `--topics` (names), `-e`/`--regex` (a regular expression a name must match whole),
 //! `-x`/`--exclude-regex` (names matching it are left out) and `-a`/`--all`. Without
-//! `--topics` or `-e` every topic is kept but [`LEFT_OUT_BY_DEFAULT`] (`/viz`, which
-//! `--all` keeps too); `-x` applies to what the others selected.
+//! `--topics` or `-e` every topic is kept but those [`left_out_by_default`] (`/viz` and
+//! each UAV's `reference_revision`, which `--all` keeps too); `-x` applies to what the
+//! others selected.
 
 use regex_automata::meta::Regex;
 use thiserror::Error;
@@ -10,11 +11,20 @@ use thiserror::Error;
 use crate::recorder::RecordTopic;
 use crate::topics;
 
-/// The topics a recording leaves out unless `--all` or `--topics`/`-e` name them:
-/// `/viz`, a picture of what the other topics hold (drawn from `state`,
-/// `/world/truth`, `cmd` and `reference_path` by [`crate::viz`]), about three quarters
-/// of a bag that records it.
-pub const LEFT_OUT_BY_DEFAULT: &[&str] = &[topics::VIZ];
+/// Whether a recording leaves `topic` out unless `--all` or `--topics`/`-e` name it:
+/// what the other topics already hold. `/viz` is a picture of them (drawn from
+/// `state`, `/world/truth`, `cmd` and `reference_path` by [`crate::viz`]), about three
+/// quarters of a bag that records it; `/uav<i>/reference_revision` repeats, every
+/// step, the revision of the newest `reference_path` recorded (each is recorded with
+/// the step it took force), and replays rebuild it from them.
+pub fn left_out_by_default(topic: &str) -> bool {
+    topic == topics::VIZ
+        || topic
+            .strip_suffix(topics::REFERENCE_REVISION)
+            .and_then(|ns| ns.strip_suffix('/'))
+            .and_then(|ns| ns.strip_prefix("/uav"))
+            .is_some_and(|id| !id.is_empty() && id.bytes().all(|b| b.is_ascii_digit()))
+}
 
 /// A recording's topic selection.
 #[derive(Debug, Clone, Default)]
@@ -68,8 +78,8 @@ impl TopicFilter {
         })
     }
 
-    /// With `all` (`-a`/`--all`), no names or expression select every topic,
-    /// [`LEFT_OUT_BY_DEFAULT`] included.
+    /// With `all` (`-a`/`--all`), no names or expression select every topic, those
+    /// [`left_out_by_default`] included.
     pub fn with_all(self, all: bool) -> Self {
         Self { all, ..self }
     }
@@ -77,7 +87,7 @@ impl TopicFilter {
     /// Whether `topic` is recorded.
     pub fn keeps(&self, topic: &str) -> bool {
         let everything = self.topics.is_empty() && self.include.is_none();
-        let chosen = (everything && (self.all || !LEFT_OUT_BY_DEFAULT.contains(&topic)))
+        let chosen = (everything && (self.all || !left_out_by_default(topic)))
             || self.topics.iter().any(|t| t == topic)
             || self.include.as_ref().is_some_and(|r| r.is_match(topic));
         chosen && !self.exclude.as_ref().is_some_and(|r| r.is_match(topic))
@@ -117,6 +127,12 @@ mod tests {
     fn names_and_expressions_select_whole_names_and_exclusions_win() {
         let default = TopicFilter::default();
         assert!(!default.keeps("/viz") && default.keeps("/uav1/state"));
+        assert!(!default.keeps("/uav12/reference_revision"));
+        assert!(default.keeps("/uav1/reference_path"));
+        assert!(
+            default.keeps("/uav/reference_revision") && default.keeps("/x/reference_revision"),
+            "only the fleet's own"
+        );
         let all = TopicFilter::default().with_all(true);
         assert!(all.keeps("/viz") && all.keeps("/uav1/state"));
         let named = TopicFilter::new(vec!["/viz".into()], None, None).unwrap();
@@ -151,8 +167,14 @@ mod tests {
         assert_eq!(kept.len(), n - 1);
         assert!(kept.iter().all(|t| t.topic != "/viz"));
         let default = TopicFilter::default().select(fleet.clone()).unwrap();
-        assert_eq!(default.len(), n - 1, "/viz is left out by default");
-        assert!(default.iter().all(|t| t.topic != "/viz"));
+        assert_eq!(
+            default.len(),
+            n - 3,
+            "/viz and the two reference_revision are left out by default"
+        );
+        assert!(default
+            .iter()
+            .all(|t| t.topic != "/viz" && !t.topic.ends_with("/reference_revision")));
         let e = TopicFilter::new(vec!["/uav3/state".into()], None, None)
             .unwrap()
             .select(fleet.clone())

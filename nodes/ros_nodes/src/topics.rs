@@ -1,6 +1,7 @@
 //! Topic names (relative ones resolve in the node's namespace, `/uav<i>`) and the
 //! depth of each topic's QoS. Every topic is reliable, volatile, keep-last (see
-//! `hcas_ros::topic`); both ends use the same depth.
+//! `hcas_ros::topic`) but [`REFERENCE_PATH`], published when it changes and
+//! transient-local (`hcas_ros::latched`); both ends use the same depth.
 //!
 //! Depths: the nodes drain their subscriptions continuously into per-step buffers,
 //! so a reader cache never holds more than the messages of two or three steps; 10
@@ -12,8 +13,12 @@
 pub const STATE: &str = "state";
 /// `sensing_sim` → per UAV: the objects it senses at k.
 pub const DETECTIONS: &str = "detections";
-/// `path_planner` → the reference path in force at k.
+/// `path_planner` → the reference path, when it changes (at step 0 and at each
+/// replan), transient-local: a subscriber that joins late gets the path in force.
 pub const REFERENCE_PATH: &str = "reference_path";
+/// `path_planner` → which revision of [`REFERENCE_PATH`] is in force at k, every step
+/// (what lockstep readers of the path wait for).
+pub const REFERENCE_REVISION: &str = "reference_revision";
 /// `path_planner` → PLOS tracking command and roll-out.
 pub const CMD_TRACK: &str = "cmd/track";
 /// `conflict_detector` → Algorithm 2's flags and the conflicts.

@@ -19,7 +19,7 @@ use hcas_core::Layer;
 use hcas_experiment::{run, RunConfig};
 use hcas_msgs::msg::{
     Conflict, ConflictStatus, HeadingRateCommand, Intent, Obstacle, ObstacleArray, ReferencePath,
-    State2D, UavState,
+    ReferenceRevision, State2D, UavState,
 };
 use hcas_ros::{Network, RosNode};
 use hcas_ros_nodes::launch::{self, LaunchConfig, NodeProgram, Processes};
@@ -254,8 +254,12 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
     let conflicts = node
         .publisher::<ConflictStatus>("/uav1/conflicts", 10)
         .unwrap();
+    // Transient-local like the planner's, so that it matches the readers.
     let reference = node
-        .publisher::<ReferencePath>("/uav2/reference_path", 10)
+        .publisher_with_qos::<ReferencePath>("/uav2/reference_path", hcas_ros::latched(10))
+        .unwrap();
+    let revision = node
+        .publisher::<ReferenceRevision>("/uav2/reference_revision", 10)
         .unwrap();
     let step = Arc::new(AtomicU64::new(0));
     let seen = Arc::clone(&step);
@@ -352,7 +356,15 @@ async fn bad_messages_on_every_kind_of_input_change_nothing() {
                 let _ = detections.publish_async(nan_obstacle).await;
                 let _ = conflicts.publish_async(bad_region).await;
                 let _ = reference.publish_async(huge_path).await;
-                sent += 10;
+                let _ = revision
+                    .publish_async(ReferenceRevision {
+                        uav_id: 3,
+                        step: k,
+                        revision: 7,
+                        ..Default::default()
+                    })
+                    .await;
+                sent += 11;
             }
             if now >= STEPS {
                 return sent;

@@ -196,6 +196,21 @@ pub fn reference_path_msg(
     }
 }
 
+/// `ReferenceRevision` of step k: `revision` of the UAV's reference path is in force.
+pub fn reference_revision_msg(
+    uav_id: u32,
+    step: u64,
+    period_s: f64,
+    revision: u32,
+) -> msg::ReferenceRevision {
+    msg::ReferenceRevision {
+        header: header(step, period_s),
+        uav_id,
+        step,
+        revision,
+    }
+}
+
 pub fn reference_path(m: &msg::ReferencePath) -> Result<ClosedPath, ConvertError> {
     ClosedPath::from_uniform_samples(
         m.points.iter().map(|p| Point2::new(p.x, p.y)).collect(),

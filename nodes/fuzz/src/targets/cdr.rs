@@ -108,6 +108,11 @@ fn types() -> Vec<Type> {
             spacing: 1.9,
             ..Default::default()
         }),
+        ty(|| msg::ReferenceRevision {
+            header: header(),
+            revision: 2,
+            ..Default::default()
+        }),
         ty(conflict),
         ty(|| msg::ConflictStatus {
             header: header(),

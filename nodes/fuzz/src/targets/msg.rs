@@ -33,6 +33,7 @@ const REAL: &[&str] = &[
     include_str!("../../../../msgs/msg/Obstacle.msg"),
     include_str!("../../../../msgs/msg/ObstacleArray.msg"),
     include_str!("../../../../msgs/msg/ReferencePath.msg"),
+    include_str!("../../../../msgs/msg/ReferenceRevision.msg"),
     include_str!("../../../../msgs/msg/State2D.msg"),
     include_str!("../../../../msgs/msg/UavState.msg"),
 ];

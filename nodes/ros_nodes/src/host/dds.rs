@@ -7,6 +7,7 @@ use anyhow::{anyhow, Context, Result};
 use futures::future::BoxFuture;
 use hcas_msgs::RosMessage;
 use hcas_ros::ros2_client::gid::Gid;
+use hcas_ros::ros2_client::QosProfile;
 use hcas_ros::{Logger, Publisher, RosNode, Subscription, WriterNames};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
@@ -57,16 +58,21 @@ impl<M: RosMessage + Stamped> Forward for Subscription<M> {
 struct Create<'a, P, E> {
     node: &'a mut RosNode<P>,
     topic: &'a str,
-    depth: usize,
+    qos: QosProfile,
     _entity: std::marker::PhantomData<E>,
 }
 
 impl<'a, P, E> Create<'a, P, E> {
-    fn new(node: &'a mut RosNode<P>, topic: &'a str, depth: usize) -> Self {
+    /// Reliable, keep-last `depth`; transient-local where `latched`.
+    fn new(node: &'a mut RosNode<P>, topic: &'a str, depth: usize, latched: bool) -> Self {
         Self {
             node,
             topic,
-            depth,
+            qos: if latched {
+                hcas_ros::latched(depth)
+            } else {
+                hcas_ros::reliable(depth)
+            },
             _entity: std::marker::PhantomData,
         }
     }
@@ -76,7 +82,7 @@ impl<P: Send + Sync + 'static> TypeVisitor for Create<'_, P, Box<dyn Forward>> {
     type Output = Result<Box<dyn Forward>>;
     fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
         Ok(Box::new(
-            self.node.subscription::<M>(self.topic, self.depth)?,
+            self.node.subscription_with_qos::<M>(self.topic, self.qos)?,
         ))
     }
 }
@@ -105,7 +111,9 @@ impl<M: RosMessage + Stamped> Publish for Publisher<M> {
 impl<P: Send + Sync + 'static> TypeVisitor for Create<'_, P, Box<dyn Publish>> {
     type Output = Result<Box<dyn Publish>>;
     fn visit<M: RosMessage + Stamped>(self) -> Self::Output {
-        Ok(Box::new(self.node.publisher::<M>(self.topic, self.depth)?))
+        Ok(Box::new(
+            self.node.publisher_with_qos::<M>(self.topic, self.qos)?,
+        ))
     }
 }
 
@@ -137,8 +145,12 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
     let mut names = Vec::new();
     let mut forwarders = Vec::new();
     for (i, input) in spec.inputs.iter().enumerate() {
-        let create =
-            Create::<_, Box<dyn Forward>>::new(&mut node, input.topic, input.depth(fleet_len));
+        let create = Create::<_, Box<dyn Forward>>::new(
+            &mut node,
+            input.topic,
+            input.depth(fleet_len),
+            input.latched(),
+        );
         let sub = with_type(input.type_name, create)
             .ok_or_else(|| {
                 anyhow!(
@@ -155,8 +167,12 @@ pub async fn run<N: StepNode>(mut node: RosNode<N::Params>) -> Result<()> {
     drop(tx);
     let mut pubs = Vec::new();
     for output in spec.outputs {
-        let create =
-            Create::<_, Box<dyn Publish>>::new(&mut node, output.topic, output.depth.of(fleet_len));
+        let create = Create::<_, Box<dyn Publish>>::new(
+            &mut node,
+            output.topic,
+            output.depth.of(fleet_len),
+            output.latched,
+        );
         let p = with_type(output.type_name, create)
             .ok_or_else(|| {
                 anyhow!(

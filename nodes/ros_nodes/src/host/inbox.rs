@@ -9,6 +9,10 @@
 //! - **Realtime**: steps follow the trigger input's newest step; each input gives the
 //!   message its [`Realtime`] rule names; with [`Completion::AllOrDeadline`] a step
 //!   runs at the latest `deadline` after it could first have run.
+//! - **Latched** inputs ([`Role::Latched`]): kept by revision, not by step; step k
+//!   takes the revision its per-step revision input names (lockstep) or the newest
+//!   (realtime). A node that joins late gets the revision in force from the writer's
+//!   transient-local history.
 //! - **Resends**: a resend of a step (see [`InputSpec::resend`]) is answered with what
 //!   the node published for it, computed once ([`Inbox::resend`]); so a message lost
 //!   while discovery completes costs a resend, and the run stays deterministic.
@@ -92,6 +96,8 @@ impl Outputs {
 enum Buffer {
     Step(BTreeMap<u64, Message>),
     Fleet(BTreeMap<u64, BTreeMap<u32, Message>>),
+    /// By revision.
+    Latched(BTreeMap<u32, Message>),
 }
 
 impl Buffer {
@@ -99,6 +105,7 @@ impl Buffer {
         match self {
             Buffer::Step(m) => m.keys().next_back().copied(),
             Buffer::Fleet(m) => m.keys().next_back().copied(),
+            Buffer::Latched(_) => None,
         }
     }
 }
@@ -180,6 +187,7 @@ impl Inbox {
                 .map(|i| match i.role {
                     Role::Step(_) => Buffer::Step(BTreeMap::new()),
                     Role::FleetPrevious => Buffer::Fleet(BTreeMap::new()),
+                    Role::Latched { .. } => Buffer::Latched(BTreeMap::new()),
                 })
                 .collect(),
             trigger,
@@ -216,6 +224,32 @@ impl Inbox {
         match &self.buffers[input] {
             Buffer::Step(m) => m.contains_key(&step),
             Buffer::Fleet(m) => m.contains_key(&step),
+            Buffer::Latched(_) => false,
+        }
+    }
+
+    /// The revision latched input `input` must have for step `k` (lockstep): the one
+    /// its revision input's message of k names; `None` before that message is in.
+    fn revision_wanted(&self, input: usize, k: u64) -> Option<u32> {
+        let Role::Latched { revision } = self.spec.inputs[input].role else {
+            return None;
+        };
+        let j = self.spec.input(revision)?;
+        match &self.buffers[j] {
+            Buffer::Step(m) => m.get(&k)?.revision(),
+            _ => None,
+        }
+    }
+
+    /// The message latched input `input` gives step `k`.
+    fn latched(&self, input: usize, k: u64) -> Option<&Message> {
+        let Buffer::Latched(m) = &self.buffers[input] else {
+            return None;
+        };
+        if self.lockstep {
+            m.get(&self.revision_wanted(input, k)?)
+        } else {
+            m.values().next_back()
         }
     }
 
@@ -281,6 +315,28 @@ impl Inbox {
                     }
                 }
             }
+            Role::Latched { .. } => {
+                if uav_id != self.uav_id {
+                    return Offer::WrongUav(uav_id);
+                }
+                let Some(revision) = msg.revision() else {
+                    return Offer::NoStep;
+                };
+                let Buffer::Latched(m) = &mut self.buffers[input] else {
+                    return Offer::UnknownInput;
+                };
+                // Revisions older than the one the last step took are of no use.
+                if self.last_done.is_some() && m.keys().next().is_some_and(|&r| revision < r) {
+                    return Offer::Stale;
+                }
+                match m.entry(revision) {
+                    std::collections::btree_map::Entry::Occupied(_) => Offer::Duplicate,
+                    std::collections::btree_map::Entry::Vacant(v) => {
+                        v.insert(msg);
+                        Offer::Stored
+                    }
+                }
+            }
         }
     }
 
@@ -300,7 +356,7 @@ impl Inbox {
             Buffer::Fleet(m) => m
                 .get(&step)
                 .is_some_and(|by_uav| self.fleet.iter().all(|id| by_uav.contains_key(id))),
-            Buffer::Step(_) => false,
+            Buffer::Step(_) | Buffer::Latched(_) => false,
         }
     }
 
@@ -312,6 +368,7 @@ impl Inbox {
             (Role::Step(Realtime::Newest), false) => self.buffers[i].newest_step().is_some(),
             (Role::Step(Realtime::NewestIfAny), false) | (Role::FleetPrevious, false) => true,
             (Role::Step(_), false) => self.has(i, k),
+            (Role::Latched { .. }, _) => self.latched(i, k).is_some(),
         }
     }
 
@@ -357,8 +414,17 @@ impl Inbox {
         self.last_done = Some(k);
         self.next = Some(k + 1);
         self.realtime_deadline = None;
-        for b in self.buffers.iter_mut() {
+        // Of each latched input: the revision step k took (lockstep) or the newest.
+        let keep: Vec<Option<u32>> = (0..self.buffers.len())
+            .map(|i| self.latched(i, k).and_then(|m| m.revision()))
+            .collect();
+        for (b, keep) in self.buffers.iter_mut().zip(keep) {
             match b {
+                Buffer::Latched(m) => {
+                    if let Some(r) = keep {
+                        *m = m.split_off(&r);
+                    }
+                }
                 Buffer::Step(m) if self.lockstep => *m = m.split_off(&(k + 1)),
                 Buffer::Fleet(m) if self.lockstep => *m = m.split_off(&k),
                 Buffer::Step(m) => {
@@ -441,10 +507,14 @@ impl Inbox {
             .filter(|&i| !self.input_ready(i, k))
             .map(|i| match self.spec.inputs[i].role {
                 Role::Step(_) => self.names[i].clone(),
+                Role::Latched { .. } => match self.revision_wanted(i, k) {
+                    Some(r) => format!("{} (revision {r})", self.names[i]),
+                    None => self.names[i].clone(),
+                },
                 Role::FleetPrevious => {
                     let have = match &self.buffers[i] {
                         Buffer::Fleet(m) => m.get(&(k - 1)),
-                        Buffer::Step(_) => None,
+                        _ => None,
                     };
                     let missing: Vec<u32> = self
                         .fleet
@@ -497,6 +567,9 @@ impl<'a> StepInputs<'a> {
     }
 
     fn message(&self, i: usize) -> Option<&'a Message> {
+        if self.inbox.spec.inputs[i].latched() {
+            return self.inbox.latched(i, self.k);
+        }
         let Buffer::Step(m) = &self.inbox.buffers[i] else {
             return None;
         };
@@ -507,7 +580,7 @@ impl<'a> StepInputs<'a> {
             Role::Step(Realtime::Newest | Realtime::NewestIfAny) => newest(),
             Role::Step(Realtime::ThisStepElseNewest) => m.get(&k).or_else(newest),
             Role::Step(Realtime::Trigger | Realtime::ThisStepOnly) => m.get(&k),
-            Role::FleetPrevious => None,
+            Role::FleetPrevious | Role::Latched { .. } => None,
         }
     }
 
@@ -962,6 +1035,116 @@ mod tests {
             .pose
             .x
             .is_finite());
+    }
+
+    const REVISION: Input<msg::ReferenceRevision> = Input::new(topics::REFERENCE_REVISION);
+    const PATH: Input<msg::ReferencePath> = Input::new(topics::REFERENCE_PATH);
+
+    /// A node reading a triggering `state` and the reference path of the revision
+    /// `reference_revision` names.
+    static TRACKER: NodeSpec = NodeSpec {
+        name: "tracker",
+        inputs: &[
+            STATE.spec(Role::Step(Realtime::Trigger)),
+            REVISION.spec(Role::Step(Realtime::NewestIfAny)),
+            PATH.spec(Role::Latched {
+                revision: topics::REFERENCE_REVISION,
+            }),
+        ],
+        outputs: &[CMD_OUT.spec(Depth::Step, false)],
+        completion: Completion::AllInputs,
+    };
+
+    fn revision(step: u64, revision: u32) -> Message {
+        Arc::new(msg::ReferenceRevision {
+            uav_id: 1,
+            step,
+            revision,
+            ..Default::default()
+        })
+    }
+
+    /// Revision `revision` of UAV `uav_id`'s path, published at `step`.
+    fn path(uav_id: u32, step: u64, revision: u32) -> Message {
+        Arc::new(msg::ReferencePath {
+            uav_id,
+            step,
+            revision,
+            spacing: 1.0,
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn a_latched_input_gives_each_step_the_revision_in_force() {
+        let t0 = Instant::now();
+        let mut b = inbox(&TRACKER, true);
+        // Revision 0, published at step 0, serves steps 0 and 1.
+        assert_eq!(b.offer(2, path(1, 0, 0), t0), Offer::Stored);
+        assert_eq!(b.offer(2, path(2, 0, 0), t0), Offer::WrongUav(2));
+        for k in 0..2 {
+            assert_eq!(b.offer(0, state(k), t0), Offer::Stored);
+            assert_eq!(b.ready(t0), None, "step {k} waits for its revision");
+            assert_eq!(b.offer(1, revision(k, 0), t0), Offer::Stored);
+            assert_eq!(b.ready(t0), Some(k));
+            let i = b.inputs(k, None);
+            assert_eq!(i.require(&PATH).unwrap().revision, 0);
+            assert_eq!(i.require(&PATH).unwrap().step, 0, "as published");
+            b.done(k, Outputs::default(), t0);
+        }
+        // Step 2 is of revision 1: it waits for that path, however its messages come.
+        assert_eq!(b.offer(1, revision(2, 1), t0), Offer::Stored);
+        assert_eq!(b.offer(0, state(2), t0), Offer::Stored);
+        assert_eq!(b.ready(t0), None, "revision 0 is not the one in force");
+        assert_eq!(b.missing(2), vec!["/uav1/reference_path (revision 1)"]);
+        assert_eq!(b.offer(2, path(1, 2, 1), t0), Offer::Stored);
+        assert_eq!(b.offer(2, path(1, 2, 1), t0), Offer::Duplicate);
+        assert_eq!(b.ready(t0), Some(2));
+        assert_eq!(b.inputs(2, None).require(&PATH).unwrap().revision, 1);
+        b.done(2, Outputs::default(), t0);
+        // Revision 0 is forgotten once a step took 1; a late copy of it is stale.
+        assert_eq!(b.offer(2, path(1, 0, 0), t0), Offer::Stale);
+        // A revision published early (a step ahead) waits for its step.
+        assert_eq!(b.offer(2, path(1, 4, 2), t0), Offer::Stored);
+        assert_eq!(b.offer(0, state(3), t0), Offer::Stored);
+        assert_eq!(b.offer(1, revision(3, 1), t0), Offer::Stored);
+        assert_eq!(b.ready(t0), Some(3));
+        assert_eq!(b.inputs(3, None).require(&PATH).unwrap().revision, 1);
+    }
+
+    #[test]
+    fn realtime_takes_the_newest_revision_and_waits_only_for_a_first() {
+        let t0 = Instant::now();
+        let mut b = inbox(&TRACKER, false);
+        assert_eq!(b.offer(0, state(5), t0), Offer::Stored);
+        assert_eq!(b.ready(t0), None, "no path yet");
+        // A node that joins late gets the path in force (transient-local), stamped
+        // with the step it was published at.
+        assert_eq!(b.offer(2, path(1, 0, 3), t0), Offer::Stored);
+        assert_eq!(b.ready(t0), Some(5), "the revision input is not waited for");
+        assert_eq!(b.inputs(5, None).require(&PATH).unwrap().revision, 3);
+        b.done(5, Outputs::default(), t0);
+        assert_eq!(b.offer(2, path(1, 6, 4), t0), Offer::Stored);
+        assert_eq!(b.offer(0, state(6), t0), Offer::Stored);
+        assert_eq!(b.ready(t0), Some(6));
+        assert_eq!(b.inputs(6, None).require(&PATH).unwrap().revision, 4);
+    }
+
+    #[test]
+    fn a_latched_input_must_name_a_per_step_revision_input() {
+        static UNNAMED: NodeSpec = NodeSpec {
+            name: "unnamed",
+            inputs: &[
+                STATE.spec(Role::Step(Realtime::Trigger)),
+                PATH.spec(Role::Latched {
+                    revision: topics::REFERENCE_REVISION,
+                }),
+            ],
+            outputs: &[],
+            completion: Completion::AllInputs,
+        };
+        let e = UNNAMED.check().unwrap_err();
+        assert!(e.contains("reference_revision"), "{e}");
     }
 
     #[test]

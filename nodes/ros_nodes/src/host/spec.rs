@@ -18,6 +18,15 @@ pub enum Role {
     /// for every UAV's (none at k = 0, as in the in-process runner); realtime takes
     /// each UAV's newest and never waits.
     FleetPrevious,
+    /// A message in force until the next one (`reference_path`: published when it
+    /// changes, transient-local), of the revision that the named per-step input
+    /// (`reference_revision`, a [`Role::Step`] input of the same node) says is in
+    /// force: lockstep step k waits for that revision; realtime takes the newest
+    /// revision received (and waits for a first one).
+    Latched {
+        /// The per-step input naming the revision in force.
+        revision: &'static str,
+    },
 }
 
 /// Which message of a [`Role::Step`] input a realtime step takes.
@@ -58,9 +67,15 @@ impl InputSpec {
     /// [`Role::FleetPrevious`].
     pub fn depth(&self, fleet_len: usize) -> usize {
         match self.role {
-            Role::Step(_) => DEPTH,
+            Role::Step(_) | Role::Latched { .. } => DEPTH,
             Role::FleetPrevious => intent_depth(fleet_len),
         }
+    }
+
+    /// Whether the reader is transient-local ([`Role::Latched`]): it gets the writer's
+    /// newest messages when it matches, however late.
+    pub fn latched(&self) -> bool {
+        matches!(self.role, Role::Latched { .. })
     }
 
     /// Declares the input's resends (see [`InputSpec::resend`]).
@@ -101,6 +116,17 @@ pub struct OutputSpec {
     /// Read by the other UAVs' nodes a step later (`/fleet/intent`): a resend
     /// republishes the step before's as well.
     pub fleet: bool,
+    /// Published when it changes, transient-local (the ROS 2 convention for paths
+    /// and maps), read as a [`Role::Latched`] input; see [`OutputSpec::latched`].
+    pub latched: bool,
+}
+
+impl OutputSpec {
+    /// Declares the output transient-local, published when it changes.
+    pub const fn latched(mut self) -> Self {
+        self.latched = true;
+        self
+    }
 }
 
 /// When a step is complete.
@@ -152,6 +178,17 @@ impl NodeSpec {
         for (i, a) in self.inputs.iter().enumerate() {
             if self.inputs[..i].iter().any(|b| b.topic == a.topic) {
                 return Err(format!("{}: input {} declared twice", self.name, a.topic));
+            }
+        }
+        for a in self.inputs {
+            if let Role::Latched { revision } = a.role {
+                let named = self.inputs.iter().find(|b| b.topic == revision);
+                if !named.is_some_and(|b| matches!(b.role, Role::Step(_))) {
+                    return Err(format!(
+                        "{}: latched input {} names {revision} for its revision, which is not a per-step input",
+                        self.name, a.topic
+                    ));
+                }
             }
         }
         for (i, a) in self.outputs.iter().enumerate() {
@@ -212,6 +249,7 @@ impl<M: RosMessage> Output<M> {
             type_name: M::TYPE_NAME,
             depth,
             fleet,
+            latched: false,
         }
     }
 }
