@@ -167,6 +167,14 @@ pub struct LaunchArgs {
     /// A node not to start, e.g. `/uav1/dmpc_controller` (another process provides it).
     #[arg(long, value_name = "NODE")]
     pub skip: Vec<String>,
+    /// Only the nodes of these UAVs (e.g. `--uavs 3,4`): a fleet over several hosts,
+    /// each host a launch of the same scenario with `--network` and its UAVs.
+    #[arg(long, value_name = "IDS", value_delimiter = ',', num_args = 1..)]
+    pub uavs: Option<Vec<u32>>,
+    /// Start no simulator (and record nothing): another host's launch runs it. The
+    /// nodes run until SIGINT/SIGTERM.
+    #[arg(long, requires = "network", conflicts_with_all = ["summary", "foxglove", "respawn"])]
+    pub no_simulator: bool,
     /// The nodes' log level.
     #[arg(long, default_value = "warn")]
     pub log_level: String,

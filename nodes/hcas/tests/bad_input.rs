@@ -214,6 +214,11 @@ fn zero_steps_zero_tests_seed_overflow_and_oversized_launches_are_named_errors()
             &["launch", "--scenario", big, "--no-bag"][..],
             "`hcas launch` starts at most 100 over DDS",
         ),
+        (
+            &["launch", "--uavs", "2,9", "--network", "--no-bag"][..],
+            "paper.yaml has no UAV 9 (its UAVs: [1, 2, 3, 4, 5])",
+        ),
+        (&["launch", "--no-simulator", "--no-bag"][..], "--network"),
     ] {
         let (ok, err) = hcas(args);
         assert!(!ok, "{args:?} succeeded");

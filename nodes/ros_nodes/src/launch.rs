@@ -26,6 +26,12 @@
 //! goes on without it — the arbiter falls back to the layers still answering — and the
 //! launcher logs a warning naming it.
 //!
+//! **A fleet over several hosts**: each host runs a launch of the same scenario and
+//! parameters with `uavs` naming the UAVs whose nodes it runs; one of them runs the
+//! simulator (and the recorder), the others run [`start_part`] (no simulator), which
+//! serves its nodes until SIGINT/SIGTERM. All of them with `network` (every interface)
+//! and the same `ROS_DOMAIN_ID`; lockstep makes the result that of one host.
+//!
 //! **Recording** ([`start_recorded`]): the launcher also runs the recorder node
 //! `/hcas_recorder` ([`crate::recorder`]) in its own process, writing
 //! `<bag dir>/<scenario>-<seed>-<UTC>.mcap`; the nodes get
@@ -97,6 +103,8 @@ pub struct LaunchConfig {
     pub respawn: bool,
     /// How the per-UAV nodes are put into processes ([`Processes::default`]: per node).
     pub processes: Processes,
+    /// Only the nodes of these UAVs (the others run on other hosts); `None`: every UAV.
+    pub uavs: Option<Vec<u32>>,
 }
 
 impl LaunchConfig {
@@ -125,6 +133,7 @@ impl LaunchConfig {
             work_dir,
             respawn: false,
             processes: Processes::default(),
+            uavs: None,
         }
     }
 }
@@ -293,61 +302,11 @@ fn start_resolved(
              for every node, so a node lost mid-run ends the run"
         );
     }
-    std::fs::create_dir_all(&cfg.work_dir)
-        .with_context(|| format!("create {}", cfg.work_dir.display()))?;
-    let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
-    std::fs::write(&overrides_file, overrides_file_text(&cfg.overrides))
-        .with_context(|| format!("write {}", overrides_file.display()))?;
+    let common = common_args(cfg)?;
+    let nodes = spawn_uav_nodes(cfg, spec, &common)?;
     let summary_file = cfg.work_dir.join("summary.json");
     let _ = std::fs::remove_file(&summary_file);
-    let scenario = absolute(&cfg.scenario_file)?;
     let steps = cfg.steps.unwrap_or(spec.steps);
-
-    let mut common: Vec<String> = Vec::new();
-    for f in &cfg.params_files {
-        common.push("--params-file".into());
-        common.push(absolute(f)?.display().to_string());
-    }
-    common.extend(["--params-file".into(), overrides_file.display().to_string()]);
-    common.extend(["--log-level".into(), cfg.log_level.clone()]);
-    common.extend([
-        "-p".into(),
-        format!("scenario_file:={}", scenario.display()),
-    ]);
-
-    // Every per-UAV node not skipped, grouped into processes by `cfg.processes`.
-    let mut groups: Vec<Vec<(String, Member)>> = Vec::new();
-    for u in &spec.uavs {
-        let mut group = Vec::new();
-        for kind in NodeKind::PER_UAV {
-            let fqn = node_fqn(Some(u.id), kind);
-            if cfg.skip.contains(&fqn) {
-                continue;
-            }
-            let mut args = common.clone();
-            args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
-            args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
-            group.push((fqn, Member { kind, argv: args }));
-        }
-        match cfg.processes {
-            Processes::PerNode => groups.extend(group.into_iter().map(|m| vec![m])),
-            Processes::PerUav => groups.push(group),
-            Processes::One => match groups.first_mut() {
-                Some(all) => all.extend(group),
-                None => groups.push(group),
-            },
-        }
-    }
-    let mut nodes = Vec::new();
-    for group in groups.into_iter().filter(|g| !g.is_empty()) {
-        let (names, members): (Vec<String>, Vec<Member>) = group.into_iter().unzip();
-        let child = spawn_members(cfg, &members)?;
-        nodes.push(NodeProcess {
-            fqn: names.join(" + "),
-            child,
-            members,
-        });
-    }
     let mut args = common;
     args.extend([
         "-p".into(),
@@ -381,6 +340,138 @@ fn start_resolved(
         cfg: cfg.clone(),
         signals,
     })
+}
+
+/// Writes the overrides file; the arguments every node gets (parameter files, log
+/// level, the scenario).
+fn common_args(cfg: &LaunchConfig) -> Result<Vec<String>> {
+    std::fs::create_dir_all(&cfg.work_dir)
+        .with_context(|| format!("create {}", cfg.work_dir.display()))?;
+    let overrides_file = cfg.work_dir.join("launch-overrides.yaml");
+    std::fs::write(&overrides_file, overrides_file_text(&cfg.overrides))
+        .with_context(|| format!("write {}", overrides_file.display()))?;
+    let scenario = absolute(&cfg.scenario_file)?;
+    let mut common: Vec<String> = Vec::new();
+    for f in &cfg.params_files {
+        common.push("--params-file".into());
+        common.push(absolute(f)?.display().to_string());
+    }
+    common.extend(["--params-file".into(), overrides_file.display().to_string()]);
+    common.extend(["--log-level".into(), cfg.log_level.clone()]);
+    common.extend([
+        "-p".into(),
+        format!("scenario_file:={}", scenario.display()),
+    ]);
+    Ok(common)
+}
+
+/// Starts every per-UAV node of the UAVs `cfg.uavs` names (all by default) that is
+/// not skipped, grouped into processes by `cfg.processes`.
+fn spawn_uav_nodes(
+    cfg: &LaunchConfig,
+    spec: &ScenarioFile,
+    common: &[String],
+) -> Result<Vec<NodeProcess>> {
+    if let Some(ids) = &cfg.uavs {
+        let known = spec.uav_ids();
+        if let Some(id) = ids.iter().find(|id| !known.contains(id)) {
+            bail!(
+                "--uavs {id}: {} has no UAV {id} (its UAVs: {known:?})",
+                cfg.scenario_file.display()
+            );
+        }
+    }
+    let mut groups: Vec<Vec<(String, Member)>> = Vec::new();
+    for u in spec
+        .uavs
+        .iter()
+        .filter(|u| cfg.uavs.as_ref().is_none_or(|ids| ids.contains(&u.id)))
+    {
+        let mut group = Vec::new();
+        for kind in NodeKind::PER_UAV {
+            let fqn = node_fqn(Some(u.id), kind);
+            if cfg.skip.contains(&fqn) {
+                continue;
+            }
+            let mut args = common.to_vec();
+            args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
+            args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
+            group.push((fqn, Member { kind, argv: args }));
+        }
+        match cfg.processes {
+            Processes::PerNode => groups.extend(group.into_iter().map(|m| vec![m])),
+            Processes::PerUav => groups.push(group),
+            Processes::One => match groups.first_mut() {
+                Some(all) => all.extend(group),
+                None => groups.push(group),
+            },
+        }
+    }
+    let mut nodes = Vec::new();
+    for group in groups.into_iter().filter(|g| !g.is_empty()) {
+        let (names, members): (Vec<String>, Vec<Member>) = group.into_iter().unzip();
+        let child = spawn_members(cfg, &members)?;
+        nodes.push(NodeProcess {
+            fqn: names.join(" + "),
+            child,
+            members,
+        });
+    }
+    Ok(nodes)
+}
+
+/// The per-UAV nodes of one host of a fleet over several hosts, without the
+/// simulator, which runs on another host (see the module docs).
+pub struct FleetPart {
+    pub nodes: Vec<NodeProcess>,
+    signals: Signals,
+}
+
+/// Starts the per-UAV nodes `cfg.uavs` names (all by default), and no simulator.
+pub fn start_part(cfg: &LaunchConfig) -> Result<FleetPart> {
+    let (signals, spec, _) = prepare(cfg)?;
+    let common = common_args(cfg)?;
+    let nodes = spawn_uav_nodes(cfg, &spec, &common)?;
+    if nodes.is_empty() {
+        bail!("no node to start: --uavs and --skip leave none");
+    }
+    Ok(FleetPart { nodes, signals })
+}
+
+impl FleetPart {
+    /// The nodes started (a container counts its nodes).
+    pub fn node_count(&self) -> usize {
+        self.nodes.iter().map(|n| n.members.len()).sum()
+    }
+
+    /// Serves the nodes until SIGINT or SIGTERM (then stops them, as a launch stops
+    /// its nodes), or until one of them exits, which is an error naming it.
+    pub async fn serve(self) -> Result<()> {
+        self.serve_until(std::future::pending()).await
+    }
+
+    /// [`FleetPart::serve`], stopping also when `stop` resolves.
+    pub async fn serve_until(mut self, stop: impl std::future::Future<Output = ()>) -> Result<()> {
+        let mut check = tokio::time::interval(CHECK_INTERVAL);
+        check.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        tokio::pin!(stop);
+        let outcome = loop {
+            tokio::select! {
+                _ = check.tick() => {
+                    let exited = self.nodes.iter_mut().find_map(|n| {
+                        n.child.try_wait().ok().flatten().map(|s| (n.fqn.clone(), s))
+                    });
+                    if let Some((fqn, status)) = exited {
+                        break Err(anyhow!("{fqn} exited with {status}"));
+                    }
+                }
+                _ = self.signals.next() => break Ok(()),
+                _ = &mut stop => break Ok(()),
+            }
+        };
+        stop_nodes(None, &mut self.nodes).await;
+        outcome
+    }
 }
 
 /// The run parameters of a launch, as its bag's `hcas_run` record says them.
@@ -773,25 +864,37 @@ impl Launch {
                 let _ = self.sim.kill().await;
             }
         }
-        interrupt(&self.sim);
-        for n in &self.nodes {
-            interrupt(&n.child);
+        stop_nodes(Some(&mut self.sim), &mut self.nodes).await;
+    }
+}
+
+/// SIGINT to the simulator `sim` and every node still running, SIGKILL after 5 s;
+/// returns once every one has exited.
+async fn stop_nodes(mut sim: Option<&mut Child>, nodes: &mut [NodeProcess]) {
+    if let Some(s) = &sim {
+        interrupt(s);
+    }
+    for n in nodes.iter() {
+        interrupt(&n.child);
+    }
+    let all = async {
+        if let Some(s) = sim.as_mut() {
+            let _ = s.wait().await;
         }
-        let all = async {
-            let _ = self.sim.wait().await;
-            for n in self.nodes.iter_mut() {
-                let _ = n.child.wait().await;
-            }
-        };
-        if tokio::time::timeout(Duration::from_secs(5), all)
-            .await
-            .is_err()
-        {
-            tracing::warn!("nodes still running 5 s after SIGINT: killing them");
-            let _ = self.sim.kill().await;
-            for n in self.nodes.iter_mut() {
-                let _ = n.child.kill().await;
-            }
+        for n in nodes.iter_mut() {
+            let _ = n.child.wait().await;
+        }
+    };
+    if tokio::time::timeout(Duration::from_secs(5), all)
+        .await
+        .is_err()
+    {
+        tracing::warn!("nodes still running 5 s after SIGINT: killing them");
+        if let Some(s) = sim.as_mut() {
+            let _ = s.kill().await;
+        }
+        for n in nodes.iter_mut() {
+            let _ = n.child.kill().await;
         }
     }
 }

@@ -784,3 +784,101 @@ async fn realtime_respawn_restarts_a_dead_node_and_it_rejoins() {
     drop(dmpc_out);
     watcher.shutdown().await;
 }
+
+/// Runs `ip ARGS` (in the calling thread's network namespace), panicking on failure.
+fn ip(args: &str) {
+    let out = std::process::Command::new("ip")
+        .args(args.split_whitespace())
+        .output()
+        .unwrap_or_else(|e| panic!("ip {args}: {e}"));
+    assert!(
+        out.status.success(),
+        "ip {args}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Gives the calling thread a network namespace of its own, a "host" `n` of the
+/// test's bridge `hcas-br0`: its end `h<n>` of a veth pair (moved in by the test's
+/// namespace, which holds the other end on the bridge) as 10.77.0.<n>/24, multicast
+/// routed to it. The processes the thread starts live there.
+fn become_host(
+    n: u8,
+    moved: &std::sync::mpsc::Sender<libc::pid_t>,
+    ready: &std::sync::mpsc::Receiver<()>,
+) {
+    // SAFETY: unshare(2) and gettid(2) affect only the calling thread.
+    let rc = unsafe { libc::unshare(libc::CLONE_NEWNET) };
+    assert_eq!(rc, 0, "unshare: {}", std::io::Error::last_os_error());
+    let ns = |p: &str| std::fs::read_link(p).unwrap();
+    assert_ne!(ns("/proc/thread-self/ns/net"), ns("/proc/self/ns/net"));
+    moved.send(unsafe { libc::gettid() }).unwrap();
+    ready.recv().unwrap();
+    ip("link set lo up");
+    ip(&format!("addr add 10.77.0.{n}/24 dev h{n}"));
+    ip(&format!("link set h{n} multicast on"));
+    ip(&format!("link set h{n} up"));
+    ip(&format!("route add 224.0.0.0/4 dev h{n}"));
+}
+
+#[test]
+#[ignore = "opens DDS participants: run inside tests/netns.sh (creates namespaces and a bridge)"]
+fn a_fleet_over_three_hosts_flies_the_in_process_run() {
+    const STEPS: u64 = 300;
+    // Host 1 runs the simulator and UAVs 1–2, host 2 UAVs 3–4, host 3 UAV 5; they
+    // discover each other over the bridge only (`network`: every interface).
+    ip("link add hcas-br0 type bridge");
+    ip("link set hcas-br0 up");
+    let mut cfg = config("params/scenarios/paper.yaml", 48, STEPS, "hosts");
+    cfg.network = true;
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let mut hosts = Vec::new();
+    for (n, uavs) in [(1u8, vec![1, 2]), (2, vec![3, 4]), (3, vec![5])] {
+        ip(&format!("link add v{n} type veth peer name h{n}"));
+        ip(&format!("link set v{n} master hcas-br0"));
+        ip(&format!("link set v{n} up"));
+        let (moved_tx, moved_rx) = std::sync::mpsc::channel();
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let mut cfg = cfg.clone();
+        cfg.uavs = Some(uavs);
+        cfg.work_dir = cfg.work_dir.join(format!("host{n}"));
+        let mut stop = stop_rx.clone();
+        hosts.push(std::thread::spawn(move || {
+            become_host(n, &moved_tx, &ready_rx);
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async {
+                if n == 1 {
+                    Some(launch_and_wait(&cfg, 600).await)
+                } else {
+                    let part =
+                        launch::start_part(&cfg).unwrap_or_else(|e| panic!("host {n}: {e:#}"));
+                    part.serve_until(async {
+                        let _ = stop.wait_for(|s| *s).await;
+                    })
+                    .await
+                    .unwrap_or_else(|e| panic!("host {n}: {e:#}"));
+                    None
+                }
+            })
+        }));
+        let tid = moved_rx.recv().unwrap();
+        ip(&format!("link set h{n} netns {tid}"));
+        ready_tx.send(()).unwrap();
+    }
+    let mut hosts = hosts.into_iter();
+    let dds = hosts
+        .next()
+        .unwrap()
+        .join()
+        .unwrap()
+        .expect("host 1's summary");
+    stop_tx.send(true).unwrap();
+    for h in hosts {
+        h.join().unwrap();
+    }
+    let local = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    assert_same_run(&dds, &local);
+}

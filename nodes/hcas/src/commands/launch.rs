@@ -48,11 +48,16 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
     // The files are checked before anything starts (here, and again in the namespace).
     let files = a.common.files()?;
     launch_in_private_namespace_if_needed(&a)?;
-    let uavs = ScenarioFile::load(&files.scenario)?.uavs.len();
+    // The UAVs whose nodes this host starts.
+    let uavs = a
+        .uavs
+        .as_ref()
+        .map_or(ScenarioFile::load(&files.scenario)?.uavs.len(), Vec::len);
     if uavs > MAX_LAUNCH_UAVS {
         bail!(
             "{}: {uavs} UAVs; `hcas launch` starts at most {MAX_LAUNCH_UAVS} over DDS (five \
-             processes each); `hcas simulate` runs larger fleets in-process",
+             processes each) on one host (`--uavs` splits a fleet over several); `hcas \
+             simulate` runs larger fleets in-process",
             files.scenario.display()
         );
     }
@@ -93,12 +98,32 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         work_dir: work_dir.clone(),
         respawn: a.respawn,
         processes: a.processes,
+        uavs: a.uavs.clone(),
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .context("start tokio")?;
+    if a.no_simulator {
+        return rt.block_on(async {
+            let part = launch::start_part(&cfg)?;
+            println!(
+                "launched {} nodes in {} processes ({}) of {}, without the simulator; DDS on \
+                 every interface; stop them with Ctrl-C",
+                part.node_count(),
+                part.nodes.len(),
+                a.processes.name(),
+                files.scenario.display(),
+            );
+            part.serve().await?;
+            if a.work_dir.is_none() {
+                let _ = std::fs::remove_dir_all(&work_dir);
+            }
+            println!("stopped");
+            Ok(())
+        });
+    }
     let live = a.foxglove.start("hcas launch")?.map(std::sync::Arc::new);
     let (summary, bag) = rt.block_on(async {
         let filter = a.record.filter()?;
