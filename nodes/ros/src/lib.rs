@@ -65,7 +65,7 @@ pub use node::{
 };
 pub use parameters::{ParamClient, ParamParser};
 pub use shutdown::{Shutdown, ShutdownReason};
-pub use topic::{latched, reliable, Publisher, Subscription};
+pub use topic::{latched, reliable, reliable_or_latched, Publisher, Subscription};
 
 /// The ros2-client crate, re-exported for what the host does not wrap.
 pub use ros2_client;

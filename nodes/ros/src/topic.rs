@@ -54,6 +54,15 @@ pub fn latched(depth: usize) -> QosProfile {
     reliable(depth).durability(Durability::TransientLocal)
 }
 
+/// [`latched`] where `latched`, else [`reliable`].
+pub fn reliable_or_latched(depth: usize, latched: bool) -> QosProfile {
+    if latched {
+        self::latched(depth)
+    } else {
+        reliable(depth)
+    }
+}
+
 /// A typed publisher on a resolved (namespaced, remapped) topic.
 pub struct Publisher<M: RosMessage> {
     // Field order is drop order: the writer goes before the participant.

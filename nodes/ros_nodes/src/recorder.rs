@@ -386,11 +386,7 @@ impl TypeVisitor for Subscribe<'_> {
             .node
             .subscription_with_qos::<M>(
                 self.topic,
-                if self.latched {
-                    hcas_ros::latched(READER_DEPTH)
-                } else {
-                    hcas_ros::reliable(READER_DEPTH)
-                },
+                hcas_ros::reliable_or_latched(READER_DEPTH, self.latched),
             )
             .with_context(|| format!("recorder: subscribe to {} ({})", self.topic, M::TYPE_NAME))?;
         Ok(Box::new(Arc::new(sub)))

@@ -117,11 +117,7 @@ impl TypeVisitor for MakePublisher<'_> {
             .node
             .publisher_with_qos::<M>(
                 self.topic,
-                if self.latched {
-                    hcas_ros::latched(self.depth)
-                } else {
-                    hcas_ros::reliable(self.depth)
-                },
+                hcas_ros::reliable_or_latched(self.depth, self.latched),
             )
             .with_context(|| format!("replay: publish on {} ({})", self.topic, M::TYPE_NAME))?;
         Ok(Box::new(p))

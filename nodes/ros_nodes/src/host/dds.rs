@@ -68,11 +68,7 @@ impl<'a, P, E> Create<'a, P, E> {
         Self {
             node,
             topic,
-            qos: if latched {
-                hcas_ros::latched(depth)
-            } else {
-                hcas_ros::reliable(depth)
-            },
+            qos: hcas_ros::reliable_or_latched(depth, latched),
             _entity: std::marker::PhantomData,
         }
     }

@@ -110,6 +110,20 @@ impl Buffer {
     }
 }
 
+/// Keeps `msg` in `entry` unless a copy is already there (the first copy wins).
+fn first_copy<K: Ord>(
+    entry: std::collections::btree_map::Entry<'_, K, Message>,
+    msg: Message,
+) -> Offer {
+    match entry {
+        std::collections::btree_map::Entry::Occupied(_) => Offer::Duplicate,
+        std::collections::btree_map::Entry::Vacant(v) => {
+            v.insert(msg);
+            Offer::Stored
+        }
+    }
+}
+
 /// The outputs of the last two steps done, for resends.
 #[derive(Debug, Default)]
 struct Recent {
@@ -289,13 +303,7 @@ impl Inbox {
                 let Buffer::Step(m) = &mut self.buffers[input] else {
                     return Offer::UnknownInput;
                 };
-                match m.entry(step) {
-                    std::collections::btree_map::Entry::Occupied(_) => Offer::Duplicate,
-                    std::collections::btree_map::Entry::Vacant(v) => {
-                        v.insert(msg);
-                        Offer::Stored
-                    }
-                }
+                first_copy(m.entry(step), msg)
             }
             Role::FleetPrevious => {
                 if !step.checked_add(1).is_some_and(|s| self.accepts(s)) {
@@ -307,13 +315,7 @@ impl Inbox {
                 let Buffer::Fleet(m) = &mut self.buffers[input] else {
                     return Offer::UnknownInput;
                 };
-                match m.entry(step).or_default().entry(uav_id) {
-                    std::collections::btree_map::Entry::Occupied(_) => Offer::Duplicate,
-                    std::collections::btree_map::Entry::Vacant(v) => {
-                        v.insert(msg);
-                        Offer::Stored
-                    }
-                }
+                first_copy(m.entry(step).or_default().entry(uav_id), msg)
             }
             Role::Latched { .. } => {
                 if uav_id != self.uav_id {
@@ -329,13 +331,7 @@ impl Inbox {
                 if self.last_done.is_some() && m.keys().next().is_some_and(|&r| revision < r) {
                     return Offer::Stale;
                 }
-                match m.entry(revision) {
-                    std::collections::btree_map::Entry::Occupied(_) => Offer::Duplicate,
-                    std::collections::btree_map::Entry::Vacant(v) => {
-                        v.insert(msg);
-                        Offer::Stored
-                    }
-                }
+                first_copy(m.entry(revision), msg)
             }
         }
     }
