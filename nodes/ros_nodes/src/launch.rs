@@ -441,7 +441,7 @@ pub fn start_part(cfg: &LaunchConfig) -> Result<FleetPart> {
 impl FleetPart {
     /// The nodes started (a container counts its nodes).
     pub fn node_count(&self) -> usize {
-        self.nodes.iter().map(|n| n.members.len()).sum()
+        member_count(&self.nodes)
     }
 
     /// Serves the nodes until SIGINT or SIGTERM (then stops them, as a launch stops
@@ -458,18 +458,15 @@ impl FleetPart {
         let outcome = loop {
             tokio::select! {
                 _ = check.tick() => {
-                    let exited = self.nodes.iter_mut().find_map(|n| {
-                        n.child.try_wait().ok().flatten().map(|s| (n.fqn.clone(), s))
-                    });
-                    if let Some((fqn, status)) = exited {
-                        break Err(anyhow!("{fqn} exited with {status}"));
+                    if let Some((i, status)) = first_exited(&mut self.nodes) {
+                        break Err(anyhow!("{} exited with {status}", self.nodes[i].fqn));
                     }
                 }
                 _ = self.signals.next() => break Ok(()),
                 _ = &mut stop => break Ok(()),
             }
         };
-        stop_nodes(None, &mut self.nodes).await;
+        stop_children(self.nodes.iter_mut().map(|n| &mut n.child).collect()).await;
         outcome
     }
 }
@@ -695,7 +692,7 @@ impl Launch {
 
     /// The nodes launched, the simulator included (a container counts its nodes).
     pub fn node_count(&self) -> usize {
-        1 + self.nodes.iter().map(|n| n.members.len()).sum::<usize>()
+        1 + member_count(&self.nodes)
     }
 
     /// The bag this launch records into ([`start_recorded`]).
@@ -778,7 +775,8 @@ impl Launch {
                         }
                     }
                     if !self.realtime {
-                        if let Some((i, status)) = self.first_exited() {
+                        // Lockstep: the run cannot go on without it.
+                        if let Some((i, status)) = first_exited(&mut self.nodes) {
                             break Err(anyhow!("{} exited with {status} at step {step}, before the run ended", self.nodes[i].fqn));
                         }
                     }
@@ -824,14 +822,6 @@ impl Launch {
         })
     }
 
-    /// A node that has exited (lockstep: the run cannot go on).
-    fn first_exited(&mut self) -> Option<(usize, std::process::ExitStatus)> {
-        self.nodes
-            .iter_mut()
-            .enumerate()
-            .find_map(|(i, n)| n.child.try_wait().ok().flatten().map(|s| (i, s)))
-    }
-
     /// Starts node `i` again (`--respawn`) at step `step`.
     fn respawn(&mut self, i: usize, step: u64) -> Result<()> {
         let n = &mut self.nodes[i];
@@ -864,25 +854,24 @@ impl Launch {
                 let _ = self.sim.kill().await;
             }
         }
-        stop_nodes(Some(&mut self.sim), &mut self.nodes).await;
+        let sim = std::iter::once(&mut self.sim);
+        stop_children(
+            sim.chain(self.nodes.iter_mut().map(|n| &mut n.child))
+                .collect(),
+        )
+        .await;
     }
 }
 
-/// SIGINT to the simulator `sim` and every node still running, SIGKILL after 5 s;
-/// returns once every one has exited.
-async fn stop_nodes(mut sim: Option<&mut Child>, nodes: &mut [NodeProcess]) {
-    if let Some(s) = &sim {
-        interrupt(s);
-    }
-    for n in nodes.iter() {
-        interrupt(&n.child);
+/// SIGINT to every child still running, SIGKILL after 5 s; returns once every one
+/// has exited.
+async fn stop_children(mut children: Vec<&mut Child>) {
+    for c in &children {
+        interrupt(c);
     }
     let all = async {
-        if let Some(s) = sim.as_mut() {
-            let _ = s.wait().await;
-        }
-        for n in nodes.iter_mut() {
-            let _ = n.child.wait().await;
+        for c in children.iter_mut() {
+            let _ = c.wait().await;
         }
     };
     if tokio::time::timeout(Duration::from_secs(5), all)
@@ -890,11 +879,21 @@ async fn stop_nodes(mut sim: Option<&mut Child>, nodes: &mut [NodeProcess]) {
         .is_err()
     {
         tracing::warn!("nodes still running 5 s after SIGINT: killing them");
-        if let Some(s) = sim.as_mut() {
-            let _ = s.kill().await;
-        }
-        for n in nodes.iter_mut() {
-            let _ = n.child.kill().await;
+        for c in children.iter_mut() {
+            let _ = c.kill().await;
         }
     }
+}
+
+/// The nodes `processes` hold (a container counts its nodes).
+fn member_count(processes: &[NodeProcess]) -> usize {
+    processes.iter().map(|n| n.members.len()).sum()
+}
+
+/// The index and exit status of a process of `processes` that has exited.
+fn first_exited(processes: &mut [NodeProcess]) -> Option<(usize, std::process::ExitStatus)> {
+    processes
+        .iter_mut()
+        .enumerate()
+        .find_map(|(i, n)| n.child.try_wait().ok().flatten().map(|s| (i, s)))
 }

@@ -49,10 +49,10 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
     let files = a.common.files()?;
     launch_in_private_namespace_if_needed(&a)?;
     // The UAVs whose nodes this host starts.
-    let uavs = a
-        .uavs
-        .as_ref()
-        .map_or(ScenarioFile::load(&files.scenario)?.uavs.len(), Vec::len);
+    let uavs = match &a.uavs {
+        Some(ids) => ids.len(),
+        None => ScenarioFile::load(&files.scenario)?.uavs.len(),
+    };
     if uavs > MAX_LAUNCH_UAVS {
         bail!(
             "{}: {uavs} UAVs; `hcas launch` starts at most {MAX_LAUNCH_UAVS} over DDS (five \
