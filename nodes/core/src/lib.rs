@@ -8,6 +8,7 @@
 //! - Distances to circular objects are surface distances (centre distance − radius).
 
 pub mod angle;
+pub mod avoidability;
 pub mod command;
 pub mod conflict;
 pub mod geometry;

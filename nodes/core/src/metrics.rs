@@ -29,7 +29,8 @@ use std::collections::BTreeSet;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
-use crate::kinematics::UavState;
+use crate::avoidability::{Avoidability, Judge, OracleParams};
+use crate::kinematics::{UavState, VehicleParams};
 use crate::object::{Layer, ObjectKind, ObjectSnapshot};
 use crate::path::ClosedPath;
 use crate::spatial::Grid;
@@ -101,9 +102,29 @@ pub struct RunMetrics {
     #[serde(default)]
     pub one_step_switches: u64,
     pub failure_events: Vec<FailureEvent>,
+    /// The avoidability oracle's verdict on each of `failure_events`, in order; empty
+    /// when the run was not judged ([`MetricsAccumulator::with_oracle`]).
+    #[serde(default)]
+    pub avoidability: Vec<Avoidability>,
 }
 
 impl RunMetrics {
+    /// Failures the oracle found an escape for.
+    pub fn avoidable_failures(&self) -> u64 {
+        self.avoidability
+            .iter()
+            .filter(|a| a.is_avoidable())
+            .count() as u64
+    }
+
+    /// Failures the oracle found no escape for, or not perceived.
+    pub fn unavoidable_failures(&self) -> u64 {
+        self.avoidability
+            .iter()
+            .filter(|a| a.is_unavoidable())
+            .count() as u64
+    }
+
     /// UAV-steps flown: each UAV's steps, summed.
     pub fn uav_steps(&self) -> u64 {
         self.steps.saturating_mul(self.uavs as u64)
@@ -141,6 +162,8 @@ pub struct MetricsAccumulator {
     min_separation_m: f64,
     min_uav_separation_m: f64,
     events: Vec<FailureEvent>,
+    /// The avoidability oracle, when the run is judged.
+    judge: Option<Judge>,
 }
 
 impl MetricsAccumulator {
@@ -165,6 +188,23 @@ impl MetricsAccumulator {
             min_separation_m: f64::INFINITY,
             min_uav_separation_m: f64::INFINITY,
             events: Vec::new(),
+            judge: None,
+        }
+    }
+
+    /// Judges every failure with the avoidability oracle; `vehicles[i]` is the model of
+    /// the i-th UAV of every frame. Feed it what the UAVs perceive
+    /// ([`Self::perceived`]).
+    pub fn with_oracle(mut self, params: &OracleParams, vehicles: Vec<VehicleParams>) -> Self {
+        self.judge = Some(Judge::new(params, self.radius_safe_m, vehicles));
+        self
+    }
+
+    /// UAV `uav_id` perceived `object_id` at `step` (detected it; for a neighbour UAV,
+    /// its conflict detector reported a conflict with it). Ignored without an oracle.
+    pub fn perceived(&mut self, step: u64, uav_id: u32, object_id: u32) {
+        if let Some(j) = &mut self.judge {
+            j.perceived(step, uav_id, object_id);
         }
     }
 
@@ -214,6 +254,7 @@ impl MetricsAccumulator {
         let obstacles = Grid::new(frame.obstacles.iter().map(|o| o.position), obstacle_reach_m);
         let mut inside = BTreeSet::new();
         let mut near = Vec::new();
+        let events_before = self.events.len();
         for (i, u) in frame.uavs.iter().enumerate() {
             let p = now[i].0;
             uavs.candidates(&p, uav_reach_m, &mut near);
@@ -232,6 +273,9 @@ impl MetricsAccumulator {
         self.inside = inside;
         self.last = Some(now);
         self.steps += 1;
+        if let Some(j) = &mut self.judge {
+            j.add(frame, &self.events[events_before..]);
+        }
     }
 
     /// One (UAV, object) pair at distance `d` of this frame: a failure event when it
@@ -297,6 +341,7 @@ impl MetricsAccumulator {
             layer_switches: self.layer_switches,
             one_step_switches: self.one_step_switches,
             failure_events: self.events.clone(),
+            avoidability: self.judge.as_ref().map(Judge::verdicts).unwrap_or_default(),
         }
     }
 }

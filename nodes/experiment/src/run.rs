@@ -5,13 +5,14 @@ use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame};
 use hcas_core::path::ClosedPath;
 use hcas_core::scenario::{Scenario, SensingMode, MAX_STEPS};
 use hcas_core::spatial::Grid;
-use hcas_core::{Layer, ObjectSnapshot, UavState};
+use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState};
 use hcas_sensing_sim::PlacementError;
 use hcas_stack::Policy;
 
+use hcas_stack::comm::Links;
 use hcas_stack::fleet_params::FleetParams;
 use hcas_stack::sim::{SimStage, UavObservation};
-use hcas_stack::stack::{neighbour_range_m, own_intent, StackInputs, StackOutputs, UavStack};
+use hcas_stack::stack::{neighbour_ranges_m, own_intent, StackInputs, StackOutputs, UavStack};
 use nalgebra::Point2;
 use rayon::prelude::*;
 
@@ -138,6 +139,34 @@ impl<'a> Neighbours<'a> {
         }
     }
 
+    /// UAV `own_id`'s own intent stamped k − 1 (its own, never through a link): the
+    /// intents are the fleet's of the last step, in fleet order, so it is at the UAV's
+    /// index (searched for otherwise, as a node would).
+    fn own(&self, index: usize, own_id: u32) -> Option<&'a Intent> {
+        match self.intents.get(index) {
+            Some(i) if i.uav_id == own_id && i.step + 1 == self.step => Some(i),
+            _ => own_intent(self.intents, own_id, self.step),
+        }
+    }
+
+    /// What UAV `own_id` at `own` holds of its neighbours through an imperfect link
+    /// (`held`), within `range_m` at k as [`Self::near`] keeps them.
+    fn held<'h>(
+        &self,
+        own_id: u32,
+        own: &UavState,
+        range_m: f64,
+        held: impl Iterator<Item = &'h Intent>,
+    ) -> Vec<Intent> {
+        let own = own.position();
+        held.filter(|i| {
+            let distance_m = (i.position_at(self.step) - own).norm();
+            i.uav_id != own_id && (distance_m <= range_m || distance_m.is_nan())
+        })
+        .cloned()
+        .collect()
+    }
+
     /// What UAV `own_id`, the `index`-th of the fleet, at `own` reads of
     /// `/fleet/intent`: its own intent stamped k − 1 ([`own_intent`]) and the others
     /// within `range_m` (or with a non-finite position), in fleet order. By
@@ -150,12 +179,7 @@ impl<'a> Neighbours<'a> {
         range_m: f64,
         scratch: &mut Vec<usize>,
     ) -> (Option<&'a Intent>, Vec<Intent>) {
-        // The intents are the fleet's of the last step, in fleet order: the UAV's
-        // own is at its index (searched for otherwise, as a node would).
-        let own_intent = match self.intents.get(index) {
-            Some(i) if i.uav_id == own_id && i.step + 1 == self.step => Some(i),
-            _ => own_intent(self.intents, own_id, self.step),
-        };
+        let own_intent = self.own(index, own_id);
         let own = own.position();
         self.grid.candidates(&own, range_m, scratch);
         let others = scratch
@@ -229,6 +253,10 @@ pub fn run_observed(
         params.sim.regions.radius_safe_m,
         params.sim.vehicle.period_s,
         scenario.paths.clone(),
+    )
+    .with_oracle(
+        &params.sim.oracle,
+        params.uavs.iter().map(|p| p.vehicle).collect(),
     );
     let mut stats = LayerStats::default();
     let mut layers = vec![Layer::None; stacks.len()];
@@ -240,19 +268,26 @@ pub fn run_observed(
     if config.keep_frames {
         frames.push(first);
     }
-    let neighbour_speed_m_s = params
-        .uavs
-        .iter()
-        .map(|p| p.vehicle.speed_m_s)
-        .fold(0.0, f64::max);
-    let ranges_m: Vec<f64> = params
-        .uavs
-        .iter()
-        .map(|p| neighbour_range_m(p, neighbour_speed_m_s))
-        .collect();
+    let ranges_m = neighbour_ranges_m(params);
     let widest_m = ranges_m.iter().copied().fold(0.0, f64::max);
+    // A perfect link delivers every intent in every layer's range on the next step:
+    // the fleet's intents are read directly.
+    let mut links = (!params.sim.comm.is_perfect_within(widest_m)).then(|| {
+        Links::new(
+            params.sim.comm,
+            config.seed,
+            stacks.len(),
+            params.sim.vehicle.period_s,
+        )
+    });
+    let ids: Vec<u32> = stacks.iter().map(|s| s.id).collect();
     for k in 0..config.steps {
         let observations = sim.observe();
+        if let Some(links) = &mut links {
+            let positions: Vec<Point2<f64>> =
+                observations.iter().map(|o| o.state.position()).collect();
+            links.deliver(k, &ids, &positions);
+        }
         let neighbours = Neighbours::new(&intents, k, widest_m);
         let outputs: Vec<StackOutputs> = stacks
             .par_iter_mut()
@@ -260,7 +295,13 @@ pub fn run_observed(
             .zip(&ranges_m)
             .enumerate()
             .map_init(Vec::new, |near, (i, ((stack, uav), &range_m))| {
-                let (own, others) = neighbours.near(i, stack.id, &uav.state, range_m, near);
+                let (own, others) = match &links {
+                    None => neighbours.near(i, stack.id, &uav.state, range_m, near),
+                    Some(l) => (
+                        neighbours.own(i, stack.id),
+                        neighbours.held(stack.id, &uav.state, range_m, l.held(i)),
+                    ),
+                };
                 stack.step(&StackInputs {
                     step: k,
                     state: &uav.state,
@@ -274,6 +315,18 @@ pub fn run_observed(
         let mut commands = Vec::with_capacity(stacks.len());
         let mut next_intents = Vec::with_capacity(stacks.len());
         for (i, out) in outputs.iter().enumerate() {
+            let id = stacks[i].id;
+            for d in &observations[i].detections {
+                metrics.perceived(k, id, d.id);
+            }
+            for c in out
+                .status
+                .conflicts
+                .iter()
+                .filter(|c| c.kind == ObjectKind::Uav)
+            {
+                metrics.perceived(k, id, c.object_id);
+            }
             stats.fallbacks += u64::from(out.decision.fallbacks > 0);
             if out.dmpc.solve_time_s > 0.0 {
                 stats.dmpc_solves += 1;
@@ -305,6 +358,9 @@ pub fn run_observed(
             truth: &truth,
             uavs: &uavs,
         });
+        if let Some(links) = &mut links {
+            links.send(&next_intents);
+        }
         intents = next_intents;
         sim.advance(&commands);
         let f = sim.frame(&layers);

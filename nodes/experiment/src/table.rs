@@ -4,6 +4,7 @@
 
 use std::fmt::Write;
 
+use hcas_core::avoidability::Avoidability;
 use hcas_core::metrics::{per_thousand, FailureEvent, RunMetrics};
 use hcas_core::{Layer, ObjectKind};
 
@@ -34,6 +35,24 @@ fn median(values: &mut [u64]) -> f64 {
     }
 }
 
+/// The oracle's count over `metrics`: "3 / 1" avoidable / unavoidable (", 1 undecided"
+/// when the search ran out of budget on some), "—" where a failure was not judged.
+fn avoidability<'a>(metrics: impl IntoIterator<Item = &'a RunMetrics>) -> String {
+    let (mut avoidable, mut unavoidable, mut undecided, mut unjudged) = (0, 0, 0, false);
+    for m in metrics {
+        unjudged |= m.avoidability.len() < m.failure_events.len();
+        avoidable += m.avoidable_failures();
+        unavoidable += m.unavoidable_failures();
+        undecided +=
+            m.avoidability.len() as u64 - m.avoidable_failures() - m.unavoidable_failures();
+    }
+    match (unjudged, undecided) {
+        (true, _) => "—".to_string(),
+        (false, 0) => format!("{avoidable} / {unavoidable}"),
+        (false, u) => format!("{avoidable} / {unavoidable}, {u} undecided"),
+    }
+}
+
 /// Layer switches and one-step switches of `results` per 1,000 UAV-steps, pooled
 /// (all tests' switches over all their UAV-steps): "12.5 / 3.1".
 fn switches(results: &[TestResult]) -> String {
@@ -54,17 +73,17 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| Test | Seed | Failures | Mean collision-free distance (m) | UAV–UAV | Static | Dynamic | Min separation (m) | Min UAV–UAV (m) | Cross-track (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Switches / one-step per 1,000 UAV-steps |"
+        "| Test | Seed | Failures | Mean collision-free distance (m) | UAV–UAV | Static | Dynamic | Min separation (m) | Min UAV–UAV (m) | Cross-track (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Switches / one-step per 1,000 UAV-steps | Avoidable / unavoidable |"
     );
     let _ = writeln!(
         s,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in results {
         let m = &r.metrics;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} | {} |",
             r.test,
             r.seed,
             m.failures,
@@ -79,6 +98,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
             m.control_effort_rad2_s,
             layer_share(m),
             switches(std::slice::from_ref(r)),
+            avoidability([m]),
         );
     }
     let n = results.len().max(1) as f64;
@@ -86,11 +106,12 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mean = |f: fn(&RunMetrics) -> f64| results.iter().map(|r| f(&r.metrics)).sum::<f64>() / n;
     let _ = writeln!(
         s,
-        "| Summation | | {} | | {} | {} | {} | | | | | | | |",
+        "| Summation | | {} | | {} | {} | {} | | | | | | | | {} |",
         sum(|m| m.failures),
         sum(|m| m.uav_uav_failures),
         sum(|m| m.static_failures),
-        sum(|m| m.dynamic_failures)
+        sum(|m| m.dynamic_failures),
+        avoidability(results.iter().map(|r| &r.metrics)),
     );
     // The paper's Mean row averages the per-test column; a test without failures
     // makes that mean unbounded.
@@ -101,7 +122,7 @@ pub fn experiment_table(results: &[TestResult]) -> String {
     let mean_cfd = cfd.map(|v| v.iter().sum::<f64>() / n);
     let _ = writeln!(
         s,
-        "| Mean | | {:.1} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | | {} |",
+        "| Mean | | {:.1} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | | {} | |",
         sum(|m| m.failures) as f64 / n,
         collision_free(mean_cfd),
         sum(|m| m.uav_uav_failures) as f64 / n,
@@ -152,31 +173,43 @@ fn object(e: &FailureEvent) -> String {
 }
 
 /// The columns of one failure after its test and seed.
-fn failure_row(e: &FailureEvent) -> String {
+fn failure_row(e: &FailureEvent, verdict: Option<&Avoidability>) -> String {
     format!(
-        "{} | {} | {} | {:.2} | ({:.1}, {:.1}) | {}",
+        "{} | {} | {} | {:.2} | ({:.1}, {:.1}) | {} | {}",
         e.step,
         e.uav_id,
         object(e),
         e.distance_m,
         e.position.x,
         e.position.y,
-        e.layer.name()
+        e.layer.name(),
+        verdict.map_or_else(|| "—".to_string(), Avoidability::describe),
     )
 }
 
 const FAILURE_COLUMNS: &str =
-    "Step | UAV | Object | Distance (m) | UAV position (m) | Layer in command";
+    "Step | UAV | Object | Distance (m) | UAV position (m) | Layer in command | Avoidability";
+
+/// Each failure of `m` with its verdict (none where the run was not judged).
+fn failures_with_verdicts(
+    m: &RunMetrics,
+) -> impl Iterator<Item = (&FailureEvent, Option<&Avoidability>)> {
+    m.failure_events
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (e, m.avoidability.get(i)))
+}
 
 /// Every failure of a run, one row each (step, UAV, object, distance at entry, position,
-/// the layer that commanded the UAV into it); "No failure." without any.
+/// the layer that commanded the UAV into it, the oracle's verdict); "No failure."
+/// without any.
 pub fn run_failures(m: &RunMetrics) -> String {
     if m.failure_events.is_empty() {
         return "No failure.\n".to_string();
     }
-    let mut s = format!("| {FAILURE_COLUMNS} |\n|---|---|---|---|---|---|\n");
-    for e in &m.failure_events {
-        let _ = writeln!(s, "| {} |", failure_row(e));
+    let mut s = format!("| {FAILURE_COLUMNS} |\n|---|---|---|---|---|---|---|\n");
+    for (e, v) in failures_with_verdicts(m) {
+        let _ = writeln!(s, "| {} |", failure_row(e, v));
     }
     s
 }
@@ -185,12 +218,13 @@ pub fn run_failures(m: &RunMetrics) -> String {
 pub fn experiment_failures(results: &[TestResult]) -> String {
     let events = results
         .iter()
-        .flat_map(|r| r.metrics.failure_events.iter().map(move |e| (r, e)));
-    let mut s = format!("| Test | Seed | {FAILURE_COLUMNS} |\n|---|---|---|---|---|---|---|---|\n");
+        .flat_map(|r| failures_with_verdicts(&r.metrics).map(move |(e, v)| (r, e, v)));
+    let mut s =
+        format!("| Test | Seed | {FAILURE_COLUMNS} |\n|---|---|---|---|---|---|---|---|---|\n");
     let mut any = false;
-    for (r, e) in events {
+    for (r, e, v) in events {
         any = true;
-        let _ = writeln!(s, "| {} | {} | {} |", r.test, r.seed, failure_row(e));
+        let _ = writeln!(s, "| {} | {} | {} |", r.test, r.seed, failure_row(e, v));
     }
     if any {
         s
@@ -213,6 +247,7 @@ pub fn run_table(m: &RunMetrics) -> String {
                 m.uav_uav_failures, m.static_failures, m.dynamic_failures
             ),
         ),
+        ("  avoidable / unavoidable (oracle)", avoidability([m])),
         (
             "Distance flown per UAV (m)",
             format!("{:.1}", m.distance_per_uav_m),
@@ -318,9 +353,9 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
     );
     let _ = writeln!(
         s,
-        "\n| Policy | UAV–UAV failures | Static | Dynamic | Min separation (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Switches / one-step per 1,000 UAV-steps | Fallbacks |"
+        "\n| Policy | UAV–UAV failures | Static | Dynamic | Min separation (m) | Path overhead (%) | Effort (rad²/s) | Track / Path / DMPC / Reactive (%) | Switches / one-step per 1,000 UAV-steps | Fallbacks | Avoidable / unavoidable |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, r) in names.iter().zip(results) {
         let n = r.len().max(1) as f64;
         let total = |f: fn(&RunMetrics) -> u64| r.iter().map(|t| f(&t.metrics)).sum::<u64>();
@@ -340,7 +375,7 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {} | {} |",
+            "| {name} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} |",
             total(|m| m.uav_uav_failures),
             total(|m| m.static_failures),
             total(|m| m.dynamic_failures),
@@ -352,6 +387,7 @@ pub fn compare_table(names: [&str; 2], results: [&[TestResult]; 2]) -> String {
             share.join(" / "),
             switches(r),
             r.iter().map(|t| t.stats.fallbacks).sum::<u64>(),
+            avoidability(r.iter().map(|t| &t.metrics)),
         );
     }
     s
@@ -384,6 +420,7 @@ mod tests {
             layer_switches: 10,
             one_step_switches: 3,
             failure_events: events,
+            avoidability: Vec::new(),
         }
     }
 
@@ -421,7 +458,7 @@ mod tests {
         let one = run_failures(&metrics(vec![event]));
         assert_eq!(
             one.lines().nth(2),
-            Some("| 917 | 2 | static 104 | 29.13 | (12.3, -5.1) | reactive |"),
+            Some("| 917 | 2 | static 104 | 29.13 | (12.3, -5.1) | reactive | — |"),
             "{one}"
         );
         let results = [
@@ -431,11 +468,51 @@ mod tests {
         let all = experiment_failures(&results);
         assert_eq!(all.lines().count(), 3, "{all}");
         assert!(
-            all.ends_with("| 2 | 7 | 917 | 2 | static 104 | 29.13 | (12.3, -5.1) | reactive |\n"),
+            all.ends_with(
+                "| 2 | 7 | 917 | 2 | static 104 | 29.13 | (12.3, -5.1) | reactive | — |\n"
+            ),
             "{all}"
         );
         // The experiment table's minimum UAV–UAV separation, per test and over tests.
         let table = experiment_table(&results);
         assert!(table.contains("| 12.50 | 80.25 |"), "{table}");
+    }
+
+    #[test]
+    fn failures_carry_the_oracles_verdict_and_its_counts() {
+        let event = |step| FailureEvent {
+            step,
+            uav_id: 1,
+            object_id: 7,
+            object_kind: ObjectKind::Dynamic,
+            position: Point2::new(0.0, 0.0),
+            distance_m: 29.5,
+            layer: Layer::Dmpc,
+        };
+        let mut m = metrics(vec![event(40), event(90)]);
+        m.avoidability = vec![
+            Avoidability::NoEscape { start_step: 20 },
+            Avoidability::NotPerceived,
+        ];
+        let listed = run_failures(&m);
+        assert!(
+            listed.contains("| dmpc | unavoidable: no escape from step 20 |"),
+            "{listed}"
+        );
+        assert!(
+            listed.contains("| unavoidable: not perceived |"),
+            "{listed}"
+        );
+        let table = run_table(&m);
+        assert!(
+            table.contains("|   avoidable / unavoidable (oracle) | 0 / 2 |"),
+            "{table}"
+        );
+        // A run whose failures were not judged counts as "—".
+        let unjudged = metrics(vec![event(40)]);
+        let results = [test(1, 1, m), test(2, 2, unjudged)];
+        let all = experiment_table(&results);
+        assert!(all.lines().nth(2).unwrap().ends_with("| 0 / 2 |"), "{all}");
+        assert!(all.lines().nth(3).unwrap().ends_with("| — |"), "{all}");
     }
 }

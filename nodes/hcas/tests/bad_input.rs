@@ -219,6 +219,17 @@ fn zero_steps_zero_tests_seed_overflow_and_oversized_launches_are_named_errors()
             "paper.yaml has no UAV 9 (its UAVs: [1, 2, 3, 4, 5])",
         ),
         (&["launch", "--no-simulator", "--no-bag"][..], "--network"),
+        (
+            &[
+                "launch",
+                "--no-bag",
+                "--steps",
+                "1",
+                "-p",
+                "comm.loss_probability:=0.3",
+            ][..],
+            "the imperfect link is simulated by in-process runs",
+        ),
     ] {
         let (ok, err) = hcas(args);
         assert!(!ok, "{args:?} succeeded");

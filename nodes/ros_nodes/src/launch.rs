@@ -50,6 +50,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use hcas_core::params::{overrides_file_text, ParamFile, ParamValue};
 use hcas_core::scenario::{ScenarioFile, SensingMode};
 use hcas_stack::fleet_params::SteppingMode;
+use hcas_stack::stack::neighbour_ranges_m;
 use hcas_stack::FleetParams;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
@@ -496,6 +497,19 @@ fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
         .map(|f| ParamFile::load(f))
         .collect::<Result<Vec<_>, _>>()?;
     let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
+    let reach_m = neighbour_ranges_m(&fleet).into_iter().fold(0.0, f64::max);
+    let c = fleet.sim.comm;
+    if !c.is_perfect_within(reach_m) {
+        bail!(
+            "comm.*: loss_probability {}, delay_s {}, range_m {} (below the layers' \
+             {reach_m:.1} m): a DDS launch delivers every intent over DDS itself; the \
+             imperfect link is simulated by in-process runs (`hcas simulate`, `hcas \
+             experiment`)",
+            c.loss_probability,
+            c.delay_s,
+            c.range_m
+        );
+    }
     Ok((spec, fleet))
 }
 

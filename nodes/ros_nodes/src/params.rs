@@ -25,7 +25,6 @@ use hcas_core::scenario::{Scenario, SensingMode, MAX_STEPS};
 use hcas_dmpc_controller::DmpcParams;
 use hcas_path_planner::replan::PlannerParams;
 use hcas_reactive_guard::ReactiveParams;
-use hcas_sensing_sim::SensingParams;
 use hcas_stack::fleet_params::{policy_from_params, SimParams, SteppingParams, UavParams};
 
 fn scenario(p: &ParamSet, vehicle: &VehicleParams) -> Result<Scenario, ParamError> {
@@ -111,11 +110,7 @@ pub struct SimNodeParams {
 
 impl SimNodeParams {
     pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
-        let sim = SimParams {
-            vehicle: VehicleParams::from_params(p)?,
-            regions: RegionParams::from_params(p)?,
-            sensing: SensingParams::from_params(p)?,
-        };
+        let sim = SimParams::from_params(p)?;
         let stepping = SteppingParams::from_params(p)?;
         let scenario = scenario(p, &sim.vehicle)?;
         let seed = p.i64_where("seed", "an integer ≥ 0", |s| s >= 0)? as u64;

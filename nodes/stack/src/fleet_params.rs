@@ -3,8 +3,10 @@
 
 use std::collections::BTreeSet;
 
+use crate::comm::CommParams;
 use hcas_arbiter::Policy;
 use hcas_conflict_detector::DetectorParams;
+use hcas_core::avoidability::OracleParams;
 use hcas_core::kinematics::VehicleParams;
 use hcas_core::params::{ParamError, ParamErrorKind, ParamFile, ParamSet, ParamValue};
 use hcas_core::perception::PerceptionParams;
@@ -24,6 +26,24 @@ pub struct SimParams {
     pub vehicle: VehicleParams,
     pub regions: RegionParams,
     pub sensing: SensingParams,
+    /// How the metrics judge each failure's avoidability.
+    pub oracle: OracleParams,
+    /// The intent link between UAVs of an in-process run.
+    pub comm: CommParams,
+}
+
+impl SimParams {
+    /// Reads the simulator's keys (the vehicle, regions, `sensing.*`, `oracle.*`,
+    /// `comm.*`).
+    pub fn from_params(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            vehicle: VehicleParams::from_params(p)?,
+            regions: RegionParams::from_params(p)?,
+            sensing: SensingParams::from_params(p)?,
+            oracle: OracleParams::from_params(p)?,
+            comm: CommParams::from_params(p)?,
+        })
+    }
 }
 
 /// Parameters of one UAV's nodes (each read from that node's own `ParamSet`; the
@@ -130,11 +150,7 @@ impl FleetParams {
 
         let sim_set = node(SIM_NODE.to_string());
         let stepping = SteppingParams::from_params(&sim_set.1)?;
-        let sim = SimParams {
-            vehicle: VehicleParams::from_params(&sim_set.1)?,
-            regions: RegionParams::from_params(&sim_set.1)?,
-            sensing: SensingParams::from_params(&sim_set.1)?,
-        };
+        let sim = SimParams::from_params(&sim_set.1)?;
         done(sim_set);
 
         let mut uavs = Vec::with_capacity(uav_ids.len());

@@ -5,6 +5,7 @@
 //! layers' types to and from the `hcas_msgs` messages; [`fleet_params`] resolves the
 //! parameter files into every node's typed parameters.
 
+pub mod comm;
 pub mod convert;
 pub mod fleet_params;
 pub mod sim;

@@ -21,7 +21,7 @@ use hcas_dmpc_controller::{DmpcController, DmpcError, DmpcInputs};
 use hcas_path_planner::replan::PathPlanner;
 use hcas_reactive_guard::ReactiveParams;
 
-use crate::fleet_params::UavParams;
+use crate::fleet_params::{FleetParams, UavParams};
 
 /// The intents of every UAV except `own_id`, in the order received (fleet order).
 pub fn neighbour_intents(intents: &[Intent], own_id: u32) -> Vec<Intent> {
@@ -454,6 +454,21 @@ pub struct StackOutputs {
     pub decision: Decision,
     /// `/fleet/intent` stamped k.
     pub intent: Intent,
+}
+
+/// Each UAV's [`neighbour_range_m`] in fleet order, its neighbours planned no faster
+/// than the fleet's fastest cruise speed.
+pub fn neighbour_ranges_m(params: &FleetParams) -> Vec<f64> {
+    let fastest_m_s = params
+        .uavs
+        .iter()
+        .map(|p| p.vehicle.speed_m_s)
+        .fold(0.0, f64::max);
+    params
+        .uavs
+        .iter()
+        .map(|p| neighbour_range_m(p, fastest_m_s))
+        .collect()
 }
 
 /// Added to the layers' neighbour ranges so that rounding never decides \[m\].

@@ -98,6 +98,7 @@ fn report_bag(path: &Path, plot: Option<&Path>, recover: bool) -> Result<()> {
             radius_safe_m: run.radius_safe_m,
             // The bag does not hold the vehicle parameters.
             max_heading_rate_rad_s: None,
+            escapes: Vec::new(),
         };
         drawing::write(out, &drawn).with_context(|| format!("writing plot {}", out.display()))?;
         println!("\nplot written to {}", out.display());

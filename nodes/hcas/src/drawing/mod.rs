@@ -13,9 +13,11 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use anyhow::{anyhow, Result};
+use hcas_core::avoidability::Avoidability;
 use hcas_core::metrics::{RunMetrics, TruthFrame};
 use hcas_core::path::ClosedPath;
 use hcas_core::scenario::{Arena, Scenario};
+use hcas_core::UavState;
 use hcas_stack::FleetParams;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -46,6 +48,9 @@ pub struct RunPlot<'a> {
     pub radius_safe_m: f64,
     /// ω_max \[rad/s\], drawn on the heading-rate panel where known.
     pub max_heading_rate_rad_s: Option<f64>,
+    /// The escape the avoidability oracle found for each avoidable failure, as the
+    /// states it flies (empty where the run was not judged).
+    pub escapes: Vec<Vec<UavState>>,
 }
 
 impl<'a> RunPlot<'a> {
@@ -71,8 +76,26 @@ impl<'a> RunPlot<'a> {
             period_s: params.sim.vehicle.period_s,
             radius_safe_m: params.sim.regions.radius_safe_m,
             max_heading_rate_rad_s: Some(params.sim.vehicle.max_heading_rate_rad_s),
+            escapes: escapes(scenario, params, metrics),
         }
     }
+}
+
+/// The states of each escape of `metrics`' avoidable failures, flown with the model of
+/// the failing UAV.
+fn escapes(scenario: &Scenario, params: &FleetParams, metrics: &RunMetrics) -> Vec<Vec<UavState>> {
+    metrics
+        .failure_events
+        .iter()
+        .zip(&metrics.avoidability)
+        .filter_map(|(e, v)| match v {
+            Avoidability::Avoidable(escape) => {
+                let i = scenario.spec.uavs.iter().position(|u| u.id == e.uav_id)?;
+                Some(escape.states(&params.uavs.get(i)?.vehicle))
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// The image formats a plot is written in.

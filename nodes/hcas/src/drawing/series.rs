@@ -327,6 +327,7 @@ mod tests {
             period_s: 0.1,
             radius_safe_m: 30.0,
             max_heading_rate_rad_s: Some(0.6),
+            escapes: Vec::new(),
         }
     }
 

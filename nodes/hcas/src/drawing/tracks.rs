@@ -94,6 +94,7 @@ pub(super) fn draw<DB: DrawingBackend>(
         ref paths,
         frames,
         metrics,
+        ref escapes,
         ..
     } = *plot;
     let a = arena.unwrap_or_else(|| bounds(paths, frames));
@@ -239,6 +240,24 @@ pub(super) fn draw<DB: DrawingBackend>(
                 .map(|e| Cross::new((e.position.x, e.position.y), 4, RED.stroke_width(2))),
         )
         .map_err(err)?;
+    // The oracle's escapes of the avoidable failures, from the step they start at.
+    let escape_colour = RGBColor(23, 190, 207);
+    for (i, states) in escapes.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = states.iter().map(|s| (s.x, s.y)).collect();
+        let drawn = chart
+            .draw_series(std::iter::once(PathElement::new(
+                pts,
+                escape_colour.stroke_width(2),
+            )))
+            .map_err(err)?;
+        if i == 0 {
+            drawn
+                .label("escape the oracle found")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], escape_colour.stroke_width(2))
+                });
+        }
+    }
 
     legend(&mut chart)
 }
