@@ -356,8 +356,8 @@ struct Episode {
 /// a failure once its window is complete (or the run has ended).
 #[derive(Debug, Clone)]
 pub struct Judge {
-    /// Indexed like the frames' UAVs.
-    vehicles: Vec<VehicleParams>,
+    /// The model every UAV flies (the simulator's).
+    vehicle: VehicleParams,
     radius_safe_m: f64,
     hold_steps: u64,
     lookback_steps: u64,
@@ -372,12 +372,11 @@ pub struct Judge {
 }
 
 impl Judge {
-    /// `vehicles[i]` is the model of the i-th UAV of every frame; all share
-    /// `vehicles[0].period_s`.
-    pub fn new(params: &OracleParams, radius_safe_m: f64, vehicles: Vec<VehicleParams>) -> Self {
-        let period_s = vehicles.first().map_or(1.0, |v| v.period_s);
+    /// `vehicle` is the model the simulator flies every UAV with.
+    pub fn new(params: &OracleParams, radius_safe_m: f64, vehicle: VehicleParams) -> Self {
+        let period_s = vehicle.period_s;
         Self {
-            vehicles,
+            vehicle,
             radius_safe_m,
             hold_steps: OracleParams::steps(params.hold_s, period_s),
             lookback_steps: OracleParams::steps(params.lookback_s, period_s).max(1),
@@ -478,20 +477,16 @@ impl Judge {
                 break;
             };
             if own.is_none() {
-                own = s
-                    .uavs
-                    .iter()
-                    .position(|u| u.0 == f.uav_id)
-                    .map(|i| (i, s.uavs[i].1));
+                own = s.uavs.iter().find(|u| u.0 == f.uav_id).map(|u| u.1);
                 radius_m = r;
             }
             object.push(centre);
         }
-        let Some((index, state)) = own else {
+        let Some(state) = own else {
             return Avoidability::NotPerceived;
         };
         search(&EscapeQuery {
-            vehicle: &self.vehicles[index],
+            vehicle: &self.vehicle,
             radius_safe_m: self.radius_safe_m,
             start_step,
             start: state,
@@ -648,6 +643,83 @@ mod tests {
         };
         assert!(e.segments.len() >= 2, "{e:?}");
         assert_escape_clears(e, &object, 0.0);
+    }
+
+    /// A UAV flying east along y = 0 from the origin, a building of radius 20 m at
+    /// (200, 0) (id 9) and one it never perceives (id 8), over `steps` frames; UAV 1
+    /// perceives building 9 at steps 0..=5 and from 30 on. A failure against each is
+    /// reported at step 60 (the frames need not show it: the judge takes the metrics'
+    /// word for the entry).
+    fn judged(lookback_s: f64) -> Vec<Avoidability> {
+        use crate::metrics::UavSample;
+        use crate::object::{Layer, ObjectSnapshot};
+        use nalgebra::Vector2;
+        let params = OracleParams {
+            hold_s: 1.0,
+            lookback_s,
+            perception_gap_s: 1.0,
+        };
+        let mut judge = Judge::new(&params, R_S, VEHICLE);
+        let building = |id: u32, y: f64| ObjectSnapshot {
+            id,
+            kind: ObjectKind::Static,
+            position: Point2::new(200.0, y),
+            velocity: Vector2::zeros(),
+            radius_m: 20.0,
+        };
+        let failure = |object_id: u32| FailureEvent {
+            step: 60,
+            uav_id: 1,
+            object_id,
+            object_kind: ObjectKind::Static,
+            position: Point2::new(114.0, 0.0),
+            distance_m: 29.0,
+            layer: Layer::Track,
+        };
+        for k in 0..=80u64 {
+            if k <= 5 || (30..60).contains(&k) {
+                judge.perceived(k, 1, 9);
+            }
+            let frame = TruthFrame {
+                step: k,
+                uavs: vec![UavSample {
+                    id: 1,
+                    state: UavState::new(1.9 * k as f64, 0.0, 0.0),
+                    heading_rate_rad_s: 0.0,
+                    layer: Layer::Track,
+                }],
+                obstacles: vec![building(8, 400.0), building(9, 0.0)],
+            };
+            let failures = if k == 60 {
+                vec![failure(9), failure(8)]
+            } else {
+                Vec::new()
+            };
+            judge.add(&frame, &failures);
+        }
+        judge.verdicts()
+    }
+
+    #[test]
+    fn the_judge_starts_at_the_perception_episode_that_ends_in_the_failure() {
+        // Perceived at 0..=5, then not for 24 steps (> 1 s): the episode the failure
+        // ends starts at step 30.
+        let v = judged(30.0);
+        assert_eq!(v.len(), 2);
+        let Avoidability::Avoidable(e) = &v[0] else {
+            panic!("{v:?}");
+        };
+        assert_eq!(e.start_step, 30);
+        assert_eq!(e.start, UavState::new(57.0, 0.0, 0.0));
+        // 1 s of hold after the failure at 60.
+        assert_eq!(e.segments.iter().map(|s| s.steps).sum::<u64>(), 40);
+        assert_eq!(v[1], Avoidability::NotPerceived);
+        // A lookback of 2 s starts the search at step 40.
+        let v = judged(2.0);
+        let Avoidability::Avoidable(e) = &v[0] else {
+            panic!("{v:?}");
+        };
+        assert_eq!(e.start_step, 40);
     }
 
     #[test]

@@ -192,11 +192,10 @@ impl MetricsAccumulator {
         }
     }
 
-    /// Judges every failure with the avoidability oracle; `vehicles[i]` is the model of
-    /// the i-th UAV of every frame. Feed it what the UAVs perceive
-    /// ([`Self::perceived`]).
-    pub fn with_oracle(mut self, params: &OracleParams, vehicles: Vec<VehicleParams>) -> Self {
-        self.judge = Some(Judge::new(params, self.radius_safe_m, vehicles));
+    /// Judges every failure with the avoidability oracle, the UAVs flying `vehicle` (the
+    /// simulator's model). Feed it what the UAVs perceive ([`Self::perceived`]).
+    pub fn with_oracle(mut self, params: &OracleParams, vehicle: VehicleParams) -> Self {
+        self.judge = Some(Judge::new(params, self.radius_safe_m, vehicle));
         self
     }
 

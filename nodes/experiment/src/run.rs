@@ -254,10 +254,7 @@ pub fn run_observed(
         params.sim.vehicle.period_s,
         scenario.paths.clone(),
     )
-    .with_oracle(
-        &params.sim.oracle,
-        params.uavs.iter().map(|p| p.vehicle).collect(),
-    );
+    .with_oracle(&params.sim.oracle, params.sim.vehicle);
     let mut stats = LayerStats::default();
     let mut layers = vec![Layer::None; stacks.len()];
     let mut frames = Vec::new();

@@ -77,7 +77,8 @@ fn check_verdicts(out: &RunOutput, params: &FleetParams) -> (usize, usize) {
                     .position(|u| u.id == e.uav_id)
                     .unwrap();
                 assert_eq!(escape.start, out.frames[k0].uavs[i].state);
-                let vehicle: VehicleParams = params.uavs[i].vehicle;
+                // The simulator flies every UAV with its model.
+                let vehicle: VehicleParams = params.sim.vehicle;
                 let mut controls = Vec::new();
                 for s in &escape.segments {
                     assert!(s.heading_rate_rad_s.abs() <= vehicle.max_heading_rate_rad_s);

@@ -76,23 +76,19 @@ impl<'a> RunPlot<'a> {
             period_s: params.sim.vehicle.period_s,
             radius_safe_m: params.sim.regions.radius_safe_m,
             max_heading_rate_rad_s: Some(params.sim.vehicle.max_heading_rate_rad_s),
-            escapes: escapes(scenario, params, metrics),
+            escapes: escapes(params, metrics),
         }
     }
 }
 
-/// The states of each escape of `metrics`' avoidable failures, flown with the model of
-/// the failing UAV.
-fn escapes(scenario: &Scenario, params: &FleetParams, metrics: &RunMetrics) -> Vec<Vec<UavState>> {
+/// The states of each escape of `metrics`' avoidable failures, flown with the
+/// simulator's model.
+fn escapes(params: &FleetParams, metrics: &RunMetrics) -> Vec<Vec<UavState>> {
     metrics
-        .failure_events
+        .avoidability
         .iter()
-        .zip(&metrics.avoidability)
-        .filter_map(|(e, v)| match v {
-            Avoidability::Avoidable(escape) => {
-                let i = scenario.spec.uavs.iter().position(|u| u.id == e.uav_id)?;
-                Some(escape.states(&params.uavs.get(i)?.vehicle))
-            }
+        .filter_map(|v| match v {
+            Avoidability::Avoidable(escape) => Some(escape.states(&params.sim.vehicle)),
             _ => None,
         })
         .collect()
