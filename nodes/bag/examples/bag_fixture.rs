@@ -213,6 +213,7 @@ fn run(bag_path: &str, json_path: &str) -> Result<(), String> {
         period_s: 0.1,
         steps: 3,
         uav_ids: vec![1, 2],
+        judge: None,
     };
     bag.write_run_info(&info).map_err(|e| e.to_string())?;
     let mut f = Fixture {

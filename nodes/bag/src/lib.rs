@@ -36,6 +36,7 @@
 //!     period_s: 0.1,
 //!     steps: 5000,
 //!     uav_ids: vec![1, 2, 3, 4, 5],
+//!     judge: None,
 //! })?;
 //! let qos = QosDescription::default();
 //! let state = UavState { uav_id: 1, ..Default::default() };
@@ -73,7 +74,7 @@ pub use read::{Bag, BagMessage, ChannelInfo, Messages, Recovery, Stamped};
 pub use report::{
     report, run_frames, uav_topic, BagReport, InvalidMessage, RunFrames, TRUTH_TOPIC,
 };
-pub use run_info::{RunInfo, RUN_METADATA};
+pub use run_info::{JudgeInfo, RunInfo, RUN_METADATA};
 pub use types::{known_type, KnownType, KNOWN_TYPES};
 pub use write::{
     bag_file_name, utc_stamp, BagOptions, BagSummary, BagWriter, ChannelId, StoragePreset, LIBRARY,

@@ -31,7 +31,7 @@ use std::fmt;
 use hcas_core::metrics::{MetricsAccumulator, RunMetrics, TruthFrame, UavSample};
 use hcas_core::path::ClosedPath;
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState};
-use hcas_msgs::msg::{HeadingRateCommand, ObstacleArray, ReferencePath};
+use hcas_msgs::msg::{ConflictStatus, HeadingRateCommand, ObstacleArray, ReferencePath};
 use hcas_stack::convert::{self, ConvertError};
 use hcas_stack::validate;
 use nalgebra::Point2;
@@ -122,7 +122,30 @@ pub struct BagReport {
 pub fn report(bag: &Bag) -> Result<BagReport> {
     let f = run_frames(bag)?;
     let mut acc = MetricsAccumulator::new(f.run.radius_safe_m, f.run.period_s, f.references);
+    let mut invalid = f.invalid;
+    // Failures are judged where the bag says the model and holds what each UAV perceived.
+    let perceptions = match (f.run.judge, f.run.vehicle()) {
+        (Some(j), Some(vehicle)) => {
+            let mut checks = Checks {
+                steps: f.run.steps,
+                invalid: Vec::new(),
+            };
+            let p = perceptions(bag, &f.uav_ids, &mut checks)?;
+            invalid.append(&mut checks.invalid);
+            if p.is_some() {
+                acc = acc.with_oracle(&j.oracle, vehicle);
+            }
+            p
+        }
+        _ => None,
+    };
     for frame in &f.frames {
+        // What was perceived at k − 1 precedes the frame of k, as in the runner.
+        if let (Some(p), Some(k)) = (&perceptions, frame.step.checked_sub(1)) {
+            for &(uav, object) in p.get(&k).into_iter().flatten() {
+                acc.perceived(k, uav, object);
+            }
+        }
         acc.add(frame);
     }
     Ok(BagReport {
@@ -130,10 +153,61 @@ pub fn report(bag: &Bag) -> Result<BagReport> {
         frames: f.frames.len() as u64,
         complete: f.complete,
         partial_steps: f.partial_steps,
-        invalid: f.invalid,
+        invalid,
         uav_ids: f.uav_ids,
         run: f.run,
     })
+}
+
+/// (UAV id, object id) pairs perceived, by step.
+type Perceptions = BTreeMap<u64, Vec<(u32, u32)>>;
+
+/// What each UAV perceived at each step, as the in-process runner feeds the oracle: the
+/// objects of its `/uav<i>/detections` and the neighbour UAVs of its `/uav<i>/conflicts`,
+/// (UAV id, object id) by step. `None` where a UAV's topics are not in the bag (a bag
+/// recorded with `--topics`): its failures cannot be judged.
+fn perceptions(bag: &Bag, uav_ids: &[u32], checks: &mut Checks) -> Result<Option<Perceptions>> {
+    let mut seen = Perceptions::new();
+    for &id in uav_ids {
+        let (detections, conflicts) = (uav_topic(id, "detections"), uav_topic(id, "conflicts"));
+        if bag
+            .topics_where(|t| t == detections || t == conflicts)
+            .len()
+            < 2
+        {
+            return Ok(None);
+        }
+        for m in bag.decode::<ObstacleArray>(&detections)? {
+            let d = m.msg;
+            if checks.admit(
+                &detections,
+                d.step,
+                Some((d.uav_id, id)),
+                validate::obstacle_array(&d),
+            ) {
+                let at = seen.entry(d.step).or_default();
+                at.extend(d.obstacles.iter().map(|o| (id, o.id)));
+            }
+        }
+        for m in bag.decode::<ConflictStatus>(&conflicts)? {
+            let c = m.msg;
+            if checks.admit(
+                &conflicts,
+                c.step,
+                Some((c.uav_id, id)),
+                validate::conflict_status(&c),
+            ) {
+                let at = seen.entry(c.step).or_default();
+                at.extend(
+                    c.conflicts
+                        .iter()
+                        .filter(|x| ObjectKind::from_code(x.kind) == Some(ObjectKind::Uav))
+                        .map(|x| (id, x.object_id)),
+                );
+            }
+        }
+    }
+    Ok(Some(seen))
 }
 
 /// What the messages of a run are checked against besides their own fields.

@@ -14,6 +14,12 @@
 //! | `period_s` | T (s), the step period |
 //! | `steps` | steps the run was asked to fly (frames 0..=steps) |
 //! | `uav_ids` | the fleet's ids in scenario order, comma-separated (`1,2,3`) |
+//! | `speed_m_s`, `max_heading_rate_rad_s` | V and ω_max of the simulator's vehicle model |
+//! | `oracle.hold_s`, `oracle.lookback_s`, `oracle.perception_gap_s` | the avoidability oracle's parameters |
+//!
+//! The last five are written together or not at all (bags written before them have
+//! none); with them a report judges each failure's avoidability
+//! ([`hcas_core::avoidability`]).
 //!
 //! Numbers are written with Rust's shortest round-trip formatting, so they read back
 //! bit for bit. Other keys may be added by a writer; readers ignore keys they do not know.
@@ -21,7 +27,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::str::FromStr;
 
+use hcas_core::avoidability::OracleParams;
 use hcas_core::scenario::{MAX_STEPS, MAX_UAVS};
+use hcas_core::VehicleParams;
 
 /// Name of the metadata record holding the run parameters.
 pub const RUN_METADATA: &str = "hcas_run";
@@ -45,9 +53,40 @@ pub struct RunInfo {
     pub steps: u64,
     /// Fleet ids in scenario order (the order of the metrics' frames).
     pub uav_ids: Vec<u32>,
+    /// What the avoidability oracle needs; `None` in bags written before it.
+    pub judge: Option<JudgeInfo>,
 }
 
+/// The vehicle model and oracle parameters a report judges failures with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JudgeInfo {
+    /// V of the simulator's vehicle model \[m/s\].
+    pub speed_m_s: f64,
+    /// ω_max of the simulator's vehicle model \[rad/s\].
+    pub max_heading_rate_rad_s: f64,
+    /// `oracle.*` of the simulator's parameters.
+    pub oracle: OracleParams,
+}
+
+/// The keys of a [`JudgeInfo`], in the order written.
+const JUDGE_KEYS: [&str; 5] = [
+    "speed_m_s",
+    "max_heading_rate_rad_s",
+    "oracle.hold_s",
+    "oracle.lookback_s",
+    "oracle.perception_gap_s",
+];
+
 impl RunInfo {
+    /// The simulator's vehicle model, where the bag records it.
+    pub fn vehicle(&self) -> Option<VehicleParams> {
+        self.judge.map(|j| VehicleParams {
+            speed_m_s: j.speed_m_s,
+            max_heading_rate_rad_s: j.max_heading_rate_rad_s,
+            period_s: self.period_s,
+        })
+    }
+
     /// The metadata record's key/value map.
     pub fn to_metadata(&self) -> BTreeMap<String, String> {
         let ids = self
@@ -67,6 +106,16 @@ impl RunInfo {
             ("uav_ids", ids),
         ]
         .into_iter()
+        .chain(self.judge.iter().flat_map(|j| {
+            let values = [
+                j.speed_m_s,
+                j.max_heading_rate_rad_s,
+                j.oracle.hold_s,
+                j.oracle.lookback_s,
+                j.oracle.perception_gap_s,
+            ];
+            JUDGE_KEYS.into_iter().zip(values.map(|v| v.to_string()))
+        }))
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
@@ -123,6 +172,26 @@ impl RunInfo {
                 "key \"steps\" is {steps}, expected at most {MAX_STEPS} (a scenario's bound)"
             ));
         }
+        let non_negative = |key: &str| -> Result<f64, String> {
+            let v: f64 = parse(map, key, "a number")?;
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(format!("key {key:?} is {v}, expected a finite number ≥ 0"))
+            }
+        };
+        let judge = match JUDGE_KEYS.iter().filter(|k| map.contains_key(**k)).count() {
+            0 => None,
+            _ => Some(JudgeInfo {
+                speed_m_s: positive("speed_m_s")?,
+                max_heading_rate_rad_s: positive("max_heading_rate_rad_s")?,
+                oracle: OracleParams {
+                    hold_s: non_negative("oracle.hold_s")?,
+                    lookback_s: positive("oracle.lookback_s")?,
+                    perception_gap_s: non_negative("oracle.perception_gap_s")?,
+                },
+            }),
+        };
         Ok(Self {
             scenario: get(map, "scenario")?.to_string(),
             seed: parse(map, "seed", "an unsigned integer")?,
@@ -132,6 +201,7 @@ impl RunInfo {
             period_s: positive("period_s")?,
             steps,
             uav_ids,
+            judge,
         })
     }
 }
@@ -150,6 +220,15 @@ mod tests {
             period_s: 0.1,
             steps: 5000,
             uav_ids: vec![3, 1, 2],
+            judge: Some(JudgeInfo {
+                speed_m_s: 19.0,
+                max_heading_rate_rad_s: 0.6,
+                oracle: OracleParams {
+                    hold_s: 10.0,
+                    lookback_s: 30.0,
+                    perception_gap_s: 1.0,
+                },
+            }),
         }
     }
 
@@ -160,6 +239,23 @@ mod tests {
             ..info()
         };
         assert_eq!(RunInfo::from_metadata(&i.to_metadata()).unwrap(), i);
+    }
+
+    #[test]
+    fn the_judge_keys_come_all_or_none() {
+        let mut m = info().to_metadata();
+        for k in JUDGE_KEYS {
+            m.remove(k);
+        }
+        assert_eq!(RunInfo::from_metadata(&m).unwrap().judge, None);
+        m.insert("speed_m_s".into(), "19".into());
+        let e = RunInfo::from_metadata(&m).unwrap_err();
+        assert!(e.contains("\"max_heading_rate_rad_s\" is missing"), "{e}");
+        let mut m = info().to_metadata();
+        m.insert("oracle.lookback_s".into(), "0".into());
+        assert!(RunInfo::from_metadata(&m)
+            .unwrap_err()
+            .contains("\"oracle.lookback_s\""));
     }
 
     #[test]

@@ -39,6 +39,7 @@ fn info() -> RunInfo {
         period_s: 0.1,
         steps: 199,
         uav_ids: vec![1],
+        judge: None,
     }
 }
 

@@ -92,6 +92,7 @@ fn write_run(path: &PathBuf, run: &Run) {
         period_s: 0.1,
         steps: run.steps,
         uav_ids: vec![1, 2],
+        judge: None,
     })
     .unwrap();
     let qos = QosDescription::default();

@@ -96,6 +96,36 @@ fn assert_replays_unchanged(nodes: &[&str], uav: u32, args: &[&str], bag: &str, 
 }
 
 #[test]
+fn report_judges_a_bags_failures_as_simulate_did() {
+    // Tracking only, the head-on pair collides: both failures avoidable, and the report
+    // rebuilds the same verdicts (the same escapes) from the bag's detections and
+    // conflicts.
+    let dir = tmp("report-judged");
+    let (table, bag) = simulate_with(
+        &dir,
+        "params/scenarios/encounters/head-on.yaml",
+        300,
+        &["--policy", "track_only"],
+    );
+    let verdicts: Vec<&str> = table
+        .lines()
+        .filter(|l| l.contains("| avoidable: "))
+        .collect();
+    assert_eq!(verdicts.len(), 2, "{table}");
+    let o = hcas(&["report", bag.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "report failed:\n{out}\n{err}");
+    assert!(
+        out.contains(&table),
+        "report:\n{out}\nsimulate table:\n{table}"
+    );
+    assert!(
+        out.contains("|   avoidable / unavoidable (oracle) | 2 / 0 |"),
+        "{out}"
+    );
+}
+
+#[test]
 fn report_of_a_simulate_bag_gives_the_simulate_metrics_and_plot() {
     let dir = tmp("report");
     let (table, bag) = simulate(&dir, "params/scenarios/paper.yaml", 60);
@@ -359,6 +389,7 @@ fn bad_bags_are_clear_errors_naming_the_file() {
             period_s: 0.1,
             steps: 1,
             uav_ids: vec![1],
+            judge: None,
         })
         .unwrap();
         let qos = hcas_bag::QosDescription::default();

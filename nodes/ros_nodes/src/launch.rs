@@ -62,7 +62,7 @@ use crate::sensing_sim::STOP_DRAIN;
 use crate::summary::RunSummary;
 use crate::topic_filter::TopicFilter;
 use crate::NodeKind;
-use hcas_bag::{BagOptions, BagSummary, RunInfo};
+use hcas_bag::{BagOptions, BagSummary, JudgeInfo, RunInfo};
 use hcas_ros::Network;
 
 /// How to run a node.
@@ -485,6 +485,11 @@ fn run_info(cfg: &LaunchConfig, spec: &ScenarioFile, fleet: &FleetParams) -> Run
         period_s: fleet.sim.vehicle.period_s,
         steps: cfg.steps.unwrap_or(spec.steps),
         uav_ids: spec.uav_ids(),
+        judge: Some(JudgeInfo {
+            speed_m_s: fleet.sim.vehicle.speed_m_s,
+            max_heading_rate_rad_s: fleet.sim.vehicle.max_heading_rate_rad_s,
+            oracle: fleet.sim.oracle,
+        }),
     }
 }
 

@@ -54,6 +54,11 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             period_s: inputs.params.sim.vehicle.period_s,
             steps: config.steps,
             uav_ids: spec.uav_ids(),
+            judge: Some(hcas_bag::JudgeInfo {
+                speed_m_s: inputs.params.sim.vehicle.speed_m_s,
+                max_heading_rate_rad_s: inputs.params.sim.vehicle.max_heading_rate_rad_s,
+                oracle: inputs.params.sim.oracle,
+            }),
         };
         Some(SimRecorder::create(&info, &inputs.params, sinks)?)
     };
