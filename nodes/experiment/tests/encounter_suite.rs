@@ -1,7 +1,8 @@
 //! The encounter suite (`params/scenarios/encounters/*.yaml`, staged with
 //! `start_arc_m`) flown in-process with `params/paper.yaml`, the scenario's sensing
-//! and seed, under the hierarchical policy; each encounter's outcome (failures, the
-//! smallest separation overall and UAV–UAV, to 0.01 m) must equal the one recorded in
+//! and seed, under the hierarchical policy; each encounter's outcome (failures, how
+//! many the oracle found avoidable, the smallest separation overall and UAV–UAV, to
+//! 0.01 m) must equal the one recorded in
 //! `params/scenarios/encounters/outcomes.txt`. A change that moves an outcome fails
 //! here with the whole new table; when the change is meant, rewrite the file with
 //! `HCAS_BLESS=1 cargo test -p hcas_experiment --test encounter_suite` and commit it.
@@ -18,7 +19,8 @@ fn root() -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).to_path_buf()
 }
 
-/// One encounter's outcome line: `name | failures | min separation | min UAV–UAV`.
+/// One encounter's outcome line: `name | failures | avoidable | min separation | min
+/// UAV–UAV`.
 fn outcome(path: &Path) -> String {
     let files = [ParamFile::load(&root().join("params/paper.yaml")).unwrap()];
     let spec = ScenarioFile::load(path).unwrap();
@@ -48,8 +50,12 @@ fn outcome(path: &Path) -> String {
     }
     let m = &out.metrics;
     format!(
-        "| {} | {} | {:.2} | {:.2} |",
-        scenario.spec.name, m.failures, m.min_separation_m, m.min_uav_separation_m
+        "| {} | {} | {} | {:.2} | {:.2} |",
+        scenario.spec.name,
+        m.failures,
+        m.avoidable_failures(),
+        m.min_separation_m,
+        m.min_uav_separation_m
     )
 }
 
@@ -64,7 +70,7 @@ fn every_encounter_has_its_recorded_outcome() {
     scenarios.sort();
     assert!(scenarios.len() >= 7, "{scenarios:?}");
     let mut table = String::from(
-        "| encounter | failures | min separation (m) | min UAV–UAV separation (m) |\n|---|---|---|---|\n",
+        "| encounter | failures | of which avoidable | min separation (m) | min UAV–UAV separation (m) |\n|---|---|---|---|---|\n",
     );
     for s in &scenarios {
         table.push_str(&outcome(s));
