@@ -13,8 +13,9 @@
 //! in its conflict detector's conflicts (its intent predicted in conflict). The start
 //! k₀ is the first step of the perception episode the failure ends (an episode ends
 //! after a gap of more than `perception_gap_s` without perception), and at most
-//! `lookback_s` before the failure. A failure not perceived before k_f is unavoidable
-//! for the UAV ("not perceived").
+//! `lookback_s` before the failure; if the UAV was then within R_s of the object (the
+//! episode of the pair's last failure), from the first step after it left. A failure not
+//! perceived before k_f is unavoidable for the UAV ("not perceived").
 //!
 //! **The search** is a branch-and-bound over escapes of at most [`MAX_SEGMENTS`]
 //! segments, each a constant rate in {+ω_max, −ω_max, 0}, switching at step boundaries;
@@ -471,18 +472,27 @@ impl Judge {
             .take_while(|s| s.step <= end);
         let mut object = Vec::new();
         let mut radius_m = 0.0;
+        // The UAV's state at the start: the first sample of the window at which it is
+        // clear of the object (an episode that began inside R_s, the pair's last
+        // failure, starts once it left).
         let mut own = None;
         for s in window {
             let Some((centre, r)) = s.object(f.object_kind, f.object_id) else {
                 break;
             };
             if own.is_none() {
-                own = s.uavs.iter().find(|u| u.0 == f.uav_id).map(|u| u.1);
+                let Some(u) = s.uavs.iter().find(|u| u.0 == f.uav_id) else {
+                    break;
+                };
+                if (u.1.position() - centre).norm() - r <= self.radius_safe_m {
+                    continue;
+                }
+                own = Some((s.step, u.1));
                 radius_m = r;
             }
             object.push(centre);
         }
-        let Some(state) = own else {
+        let Some((start_step, state)) = own.filter(|o| o.0 < f.step) else {
             return Avoidability::NotPerceived;
         };
         search(&EscapeQuery {
@@ -720,6 +730,60 @@ mod tests {
             panic!("{v:?}");
         };
         assert_eq!(e.start_step, 40);
+    }
+
+    #[test]
+    fn a_search_starts_where_the_uav_is_clear_of_the_object() {
+        // The UAV perceives a building from step 0 while within R_s of it (its surface
+        // 20 m behind), flies clear of it and a failure against it is reported at 40:
+        // the search starts at the first clear sample, step 6 (surface 31.4 m away).
+        use crate::metrics::UavSample;
+        use crate::object::{Layer, ObjectSnapshot};
+        use nalgebra::Vector2;
+        let params = OracleParams {
+            hold_s: 0.5,
+            lookback_s: 30.0,
+            perception_gap_s: 1.0,
+        };
+        let mut judge = Judge::new(&params, R_S, VEHICLE);
+        for k in 0..=50u64 {
+            judge.perceived(k, 1, 9);
+            let frame = TruthFrame {
+                step: k,
+                uavs: vec![UavSample {
+                    id: 1,
+                    state: UavState::new(1.9 * k as f64, 0.0, 0.0),
+                    heading_rate_rad_s: 0.0,
+                    layer: Layer::Track,
+                }],
+                obstacles: vec![ObjectSnapshot {
+                    id: 9,
+                    kind: ObjectKind::Static,
+                    position: Point2::new(-40.0, 0.0),
+                    velocity: Vector2::zeros(),
+                    radius_m: 20.0,
+                }],
+            };
+            let failures = if k == 40 {
+                vec![FailureEvent {
+                    step: 40,
+                    uav_id: 1,
+                    object_id: 9,
+                    object_kind: ObjectKind::Static,
+                    position: Point2::new(76.0, 0.0),
+                    distance_m: 29.0,
+                    layer: Layer::Track,
+                }]
+            } else {
+                Vec::new()
+            };
+            judge.add(&frame, &failures);
+        }
+        let v = judge.verdicts();
+        let Avoidability::Avoidable(e) = &v[0] else {
+            panic!("{v:?}");
+        };
+        assert_eq!(e.start_step, 6);
     }
 
     #[test]

@@ -282,6 +282,12 @@ fn parameters_beyond_their_physical_bounds_are_named_errors() {
         ),
         // Durations: a larger value panicked converting to a Duration.
         ("stepping.timeout_s", "1e300", "a double in (0, 3600] [s]"),
+        // The oracle's window and the link's delay size a ring of frames, a queue of
+        // intents.
+        ("oracle.lookback_s", "1e9", "a double in (0, 600] [s]"),
+        ("oracle.hold_s", "-1", "a double in [0, 600] [s]"),
+        ("comm.delay_s", "1e9", "a double in [0, 60] [s]"),
+        ("comm.loss_probability", "1.5", "a probability in [0, 1]"),
         ("stepping.deadline_s", "1e300", "a double in (0, 3600] [s]"),
         // Commands beyond what a node accepts (the DDS run stalled).
         (
