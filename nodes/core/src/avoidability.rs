@@ -655,53 +655,64 @@ mod tests {
         assert_escape_clears(e, &object, 0.0);
     }
 
-    /// A UAV flying east along y = 0 from the origin, a building of radius 20 m at
-    /// (200, 0) (id 9) and one it never perceives (id 8), over `steps` frames; UAV 1
-    /// perceives building 9 at steps 0..=5 and from 30 on. A failure against each is
-    /// reported at step 60 (the frames need not show it: the judge takes the metrics'
-    /// word for the entry).
+    /// Frame `k` of a UAV (id 1) flying east along y = 0 from the origin at V,
+    /// with `obstacles`.
+    fn eastbound_frame(k: u64, obstacles: Vec<crate::object::ObjectSnapshot>) -> TruthFrame {
+        TruthFrame {
+            step: k,
+            uavs: vec![crate::metrics::UavSample {
+                id: 1,
+                state: UavState::new(1.9 * k as f64, 0.0, 0.0),
+                heading_rate_rad_s: 0.0,
+                layer: crate::object::Layer::Track,
+            }],
+            obstacles,
+        }
+    }
+
+    /// A static building of radius 20 m centred at (x, y).
+    fn building(id: u32, x: f64, y: f64) -> crate::object::ObjectSnapshot {
+        crate::object::ObjectSnapshot {
+            id,
+            kind: ObjectKind::Static,
+            position: Point2::new(x, y),
+            velocity: nalgebra::Vector2::zeros(),
+            radius_m: 20.0,
+        }
+    }
+
+    /// UAV 1's failure against building `object_id` at `step` (the judge takes the
+    /// metrics' word for the entry: the frames need not show it).
+    fn failure(step: u64, object_id: u32) -> FailureEvent {
+        FailureEvent {
+            step,
+            uav_id: 1,
+            object_id,
+            object_kind: ObjectKind::Static,
+            position: Point2::new(1.9 * step as f64, 0.0),
+            distance_m: 29.0,
+            layer: crate::object::Layer::Track,
+        }
+    }
+
+    /// The eastbound UAV, a building at (200, 0) (id 9) and one it never perceives
+    /// (id 8), over 81 frames; UAV 1 perceives building 9 at steps 0..=5 and from 30
+    /// on. A failure against each is reported at step 60.
     fn judged(lookback_s: f64) -> Vec<Avoidability> {
-        use crate::metrics::UavSample;
-        use crate::object::{Layer, ObjectSnapshot};
-        use nalgebra::Vector2;
         let params = OracleParams {
             hold_s: 1.0,
             lookback_s,
             perception_gap_s: 1.0,
         };
         let mut judge = Judge::new(&params, R_S, VEHICLE);
-        let building = |id: u32, y: f64| ObjectSnapshot {
-            id,
-            kind: ObjectKind::Static,
-            position: Point2::new(200.0, y),
-            velocity: Vector2::zeros(),
-            radius_m: 20.0,
-        };
-        let failure = |object_id: u32| FailureEvent {
-            step: 60,
-            uav_id: 1,
-            object_id,
-            object_kind: ObjectKind::Static,
-            position: Point2::new(114.0, 0.0),
-            distance_m: 29.0,
-            layer: Layer::Track,
-        };
         for k in 0..=80u64 {
             if k <= 5 || (30..60).contains(&k) {
                 judge.perceived(k, 1, 9);
             }
-            let frame = TruthFrame {
-                step: k,
-                uavs: vec![UavSample {
-                    id: 1,
-                    state: UavState::new(1.9 * k as f64, 0.0, 0.0),
-                    heading_rate_rad_s: 0.0,
-                    layer: Layer::Track,
-                }],
-                obstacles: vec![building(8, 400.0), building(9, 0.0)],
-            };
+            let frame =
+                eastbound_frame(k, vec![building(8, 200.0, 400.0), building(9, 200.0, 0.0)]);
             let failures = if k == 60 {
-                vec![failure(9), failure(8)]
+                vec![failure(60, 9), failure(60, 8)]
             } else {
                 Vec::new()
             };
@@ -737,9 +748,6 @@ mod tests {
         // The UAV perceives a building from step 0 while within R_s of it (its surface
         // 20 m behind), flies clear of it and a failure against it is reported at 40:
         // the search starts at the first clear sample, step 6 (surface 31.4 m away).
-        use crate::metrics::UavSample;
-        use crate::object::{Layer, ObjectSnapshot};
-        use nalgebra::Vector2;
         let params = OracleParams {
             hold_s: 0.5,
             lookback_s: 30.0,
@@ -748,36 +756,15 @@ mod tests {
         let mut judge = Judge::new(&params, R_S, VEHICLE);
         for k in 0..=50u64 {
             judge.perceived(k, 1, 9);
-            let frame = TruthFrame {
-                step: k,
-                uavs: vec![UavSample {
-                    id: 1,
-                    state: UavState::new(1.9 * k as f64, 0.0, 0.0),
-                    heading_rate_rad_s: 0.0,
-                    layer: Layer::Track,
-                }],
-                obstacles: vec![ObjectSnapshot {
-                    id: 9,
-                    kind: ObjectKind::Static,
-                    position: Point2::new(-40.0, 0.0),
-                    velocity: Vector2::zeros(),
-                    radius_m: 20.0,
-                }],
-            };
             let failures = if k == 40 {
-                vec![FailureEvent {
-                    step: 40,
-                    uav_id: 1,
-                    object_id: 9,
-                    object_kind: ObjectKind::Static,
-                    position: Point2::new(76.0, 0.0),
-                    distance_m: 29.0,
-                    layer: Layer::Track,
-                }]
+                vec![failure(40, 9)]
             } else {
                 Vec::new()
             };
-            judge.add(&frame, &failures);
+            judge.add(
+                &eastbound_frame(k, vec![building(9, -40.0, 0.0)]),
+                &failures,
+            );
         }
         let v = judge.verdicts();
         let Avoidability::Avoidable(e) = &v[0] else {
