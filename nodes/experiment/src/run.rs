@@ -159,12 +159,9 @@ impl<'a> Neighbours<'a> {
         held: impl Iterator<Item = &'h Intent>,
     ) -> Vec<Intent> {
         let own = own.position();
-        held.filter(|i| {
-            let distance_m = (i.position_at(self.step) - own).norm();
-            i.uav_id != own_id && (distance_m <= range_m || distance_m.is_nan())
-        })
-        .cloned()
-        .collect()
+        held.filter(|i| reads(i, i.position_at(self.step), own_id, own, range_m))
+            .cloned()
+            .collect()
     }
 
     /// What UAV `own_id`, the `index`-th of the fleet, at `own` reads of
@@ -184,14 +181,18 @@ impl<'a> Neighbours<'a> {
         self.grid.candidates(&own, range_m, scratch);
         let others = scratch
             .iter()
-            .filter(|&&i| {
-                let distance_m = (self.positions[i] - own).norm();
-                self.intents[i].uav_id != own_id && (distance_m <= range_m || distance_m.is_nan())
-            })
+            .filter(|&&i| reads(&self.intents[i], self.positions[i], own_id, own, range_m))
             .map(|&i| self.intents[i].clone())
             .collect();
         (own_intent, others)
     }
+}
+
+/// Whether UAV `own_id` at `own` reads `intent`, which puts its UAV at `at` at k: a
+/// neighbour's within `range_m` (or at a non-finite position).
+fn reads(intent: &Intent, at: Point2<f64>, own_id: u32, own: Point2<f64>, range_m: f64) -> bool {
+    let distance_m = (at - own).norm();
+    intent.uav_id != own_id && (distance_m <= range_m || distance_m.is_nan())
 }
 
 /// Every UAV's stack in fleet order, on its scenario path with its parameters,
