@@ -28,12 +28,16 @@ TIME = 2
 @dataclass
 class Received:
     """What a client heard: the advertised channels by topic, each topic's decoded
-    messages with their log times, and the server's time broadcasts."""
+    messages with their log times, the server's time broadcasts and its status
+    messages (warnings and errors, such as a refused subscription)."""
 
     server_info: dict = field(default_factory=dict)
     channels: dict = field(default_factory=dict)
     messages: dict = field(default_factory=dict)
     times: list = field(default_factory=list)
+    statuses: list = field(default_factory=list)
+    # How many time broadcasts had come when the client subscribed (None: never).
+    subscribed_after_times: int | None = None
 
 
 def _decoder(channel):
@@ -77,6 +81,8 @@ async def listen(url, topics, done, timeout_s, subscribe_when=None):
                 elif op["op"] == "advertise":
                     for c in op["channels"]:
                         got.channels[c["topic"]] = c
+                elif op["op"] == "status":
+                    got.statuses.append(op)
                 elif op["op"] == "unadvertise":
                     for cid in op["channelIds"]:
                         for t, c in list(got.channels.items()):
@@ -101,6 +107,7 @@ async def listen(url, topics, done, timeout_s, subscribe_when=None):
                     subs.append({"id": i, "channelId": c["id"]})
                 await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
                 subscribed = True
+                got.subscribed_after_times = len(got.times)
     return got
 
 

@@ -177,6 +177,11 @@ def test_a_replayed_bag_served_live_gives_its_messages_at_their_log_times(tmp_pa
 
     got = asyncio.run(listen(served.url, ["/uav1/state"], done, 60))
     served.finish(60)
+    # A subscription sent the moment its channel is advertised is accepted (the server
+    # knows the channel before it advertises it: vendor/README.md, foxglove).
+    assert got.statuses == [], got.statuses
+    # Subscribed in the 3 s of --delay, before the first message and its time broadcast.
+    assert got.subscribed_after_times == 0, (got.subscribed_after_times, served.output())
     assert "/uav1/state" in got.messages, (len(got.channels), served.output())
     states = got.messages["/uav1/state"]
     assert [m.step for _, m in states] == sorted(recorded)
