@@ -29,6 +29,11 @@
       heading_gain_per_s: 1.0          # k₁ [1/s]
       cross_track_gain_rad_per_m_s: 0.02   # k₂ [rad/(m·s)]
       prediction_horizon_s: 5.0        # roll-out published with cmd/track (≥ τ_w) [s], at most 600
+    comm:                              # the intent link between UAVs (hcas_stack::comm: the in-process runner's links, each DDS node's end); the paper's is perfect
+      loss_probability: 0.0            # each delivery of an intent to a UAV is lost with this probability (seeded), in [0, 1]
+      delay_s: 0.0                     # intents arrive this much later than the next step (rounded to steps of T) [s], in [0, 60]
+      range_m: 2000.0                  # intents reach the UAVs within this distance of their sender (covers the paper arena) [m]
+      max_age_s: 5.0                   # a neighbour whose newest intent received is older than this is forgotten [s], in (0, 600]
 
 /**/sensing_sim:
   ros__parameters:
@@ -36,11 +41,6 @@
       probability_outer: 0.70          # detection probability per cycle in Ω_o (and R_o < d ≤ R_d)
       probability_middle: 0.85         # in Ω_m
       probability_inner: 1.0           # in Ω_i and inside R_s
-    comm:                              # the intent link between UAVs in in-process runs (hcas_stack::comm); the paper's is perfect
-      loss_probability: 0.0            # each delivery of an intent to a UAV is lost with this probability (seeded), in [0, 1]
-      delay_s: 0.0                     # intents arrive this much later than the next step (rounded to steps of T) [s], in [0, 60]
-      range_m: 2000.0                  # intents reach the UAVs within this distance of their sender (covers the paper arena) [m]
-      max_age_s: 5.0                   # a neighbour whose newest intent received is older than this is forgotten [s], in (0, 600]
     oracle:                            # the avoidability oracle that judges each failure of a run (hcas_core::avoidability; not a layer)
       hold_s: 10.0                     # an escape must still be clear this long after the failure [s], in [0, 600]
       lookback_s: 30.0                 # an escape starts at most this long before the failure [s], in (0, 600]

@@ -226,9 +226,9 @@ fn zero_steps_zero_tests_seed_overflow_and_oversized_launches_are_named_errors()
                 "--steps",
                 "1",
                 "-p",
-                "comm.loss_probability:=0.3",
+                "comm.range_m:=500.0",
             ][..],
-            "the imperfect link is simulated by in-process runs",
+            "comm.range_m 500: below the layers' 748.7 m",
         ),
     ] {
         let (ok, err) = hcas(args);

@@ -13,7 +13,7 @@ use hcas_stack::stack::DetectorStage;
 use crate::host::{
     Completion, Depth, Input, NodeSpec, Output, Outputs, Realtime, Role, StepInputs, StepNode,
 };
-use crate::inputs::{fleet_intents, ReferenceCache};
+use crate::inputs::{fleet_intents, IntentLink, ReferenceCache};
 use crate::params::DetectorNodeParams;
 use crate::topics;
 
@@ -47,6 +47,7 @@ pub const SPEC: NodeSpec = NodeSpec {
 pub struct ConflictDetectorNode {
     uav_id: u32,
     period_s: f64,
+    intents: IntentLink,
     stage: DetectorStage,
     reference: ReferenceCache,
 }
@@ -60,6 +61,7 @@ impl StepNode for ConflictDetectorNode {
         Ok(Self {
             uav_id: c.uav_id,
             period_s: c.vehicle.period_s,
+            intents: IntentLink::new(c),
             stage: DetectorStage::new(c.uav_id, p.detector, c.regions, c.vehicle, &p.perception),
             reference: ReferenceCache::default(),
         })
@@ -74,7 +76,9 @@ impl StepNode for ConflictDetectorNode {
             inputs.require(&REFERENCE_PATH)?,
             inputs.topic(&REFERENCE_PATH),
         )?;
-        let fleet = fleet_intents(inputs, &FLEET_INTENT)?;
+        let fleet = self
+            .intents
+            .read(k, &own, fleet_intents(inputs, &FLEET_INTENT)?);
         let status = self.stage.step(k, &own, &track, path, &fleet, &objects);
         let mut out = Outputs::default();
         out.put(

@@ -14,7 +14,7 @@ use hcas_stack::stack::DmpcStage;
 use crate::host::{
     Completion, Depth, Input, NodeSpec, Output, Outputs, Realtime, Role, StepInputs, StepNode,
 };
-use crate::inputs::{fleet_intents, ReferenceCache};
+use crate::inputs::{fleet_intents, IntentLink, ReferenceCache};
 use crate::params::DmpcNodeParams;
 use crate::topics;
 
@@ -46,6 +46,7 @@ pub const SPEC: NodeSpec = NodeSpec {
 pub struct DmpcControllerNode {
     uav_id: u32,
     period_s: f64,
+    intents: IntentLink,
     stage: DmpcStage,
     reference: ReferenceCache,
 }
@@ -59,6 +60,7 @@ impl StepNode for DmpcControllerNode {
         Ok(Self {
             uav_id: c.uav_id,
             period_s: c.vehicle.period_s,
+            intents: IntentLink::new(c),
             stage: DmpcStage::new(
                 c.uav_id,
                 p.dmpc,
@@ -82,7 +84,9 @@ impl StepNode for DmpcControllerNode {
             inputs.require(&REFERENCE_PATH)?,
             inputs.topic(&REFERENCE_PATH),
         )?;
-        let fleet = fleet_intents(inputs, &FLEET_INTENT)?;
+        let fleet = self
+            .intents
+            .read(k, &own, fleet_intents(inputs, &FLEET_INTENT)?);
         let cmd = self
             .stage
             .step(k, &own, state.heading_rate, &status, path, &fleet, &objects);

@@ -1,11 +1,16 @@
 //! Decoding shared by the per-UAV nodes: the reference path (rebuilt only when its
-//! revision changes) and the fleet's intents of a step.
+//! revision changes), the fleet's intents of a step, and what of them the intent link
+//! delivers.
 
 use anyhow::{Context, Result};
 use hcas_core::intent::Intent;
 use hcas_core::path::ClosedPath;
+use hcas_core::UavState;
 use hcas_msgs::msg;
+use hcas_stack::comm::Receiver;
 use hcas_stack::convert;
+
+use crate::params::UavCommon;
 
 use crate::host::{Input, StepInputs};
 
@@ -43,4 +48,32 @@ pub fn fleet_intents(inputs: &StepInputs<'_>, input: &Input<msg::Intent>) -> Res
             })
         })
         .collect()
+}
+
+/// What a node's layers read of `/fleet/intent`: every intent heard over a perfect link
+/// (`comm.*` as the paper's), else what this UAV's end of the link holds
+/// ([`hcas_stack::comm::Receiver`]: loss and delay as the in-process runner's links,
+/// from the run's seed, so a launch holds the intents an in-process run holds).
+#[derive(Debug)]
+pub struct IntentLink {
+    receiver: Option<Receiver>,
+    fleet: Vec<u32>,
+}
+
+impl IntentLink {
+    pub fn new(c: &UavCommon) -> Self {
+        let lossy = c.comm.loss_probability > 0.0 || c.comm.delay_s > 0.0;
+        Self {
+            receiver: lossy.then(|| Receiver::new(c.comm, c.seed, c.uav_id, c.vehicle.period_s)),
+            fleet: c.fleet.clone(),
+        }
+    }
+
+    /// Step `step`, the UAV at `own`: the intents its layers read of those heard.
+    pub fn read(&mut self, step: u64, own: &UavState, heard: Vec<Intent>) -> Vec<Intent> {
+        match &mut self.receiver {
+            None => heard,
+            Some(r) => r.receive(step, own.position(), heard, &self.fleet),
+        }
+    }
 }

@@ -4,8 +4,8 @@
 //! processes are what `ros2 launch` would start too), lockstep by default.
 //!
 //! Each node gets `--ros-args -r __ns:=/uav<i> --params-file <file>…` and its run
-//! parameters with `-p` (`uav_id`, `scenario_file`; the simulator also `seed`,
-//! `steps`, `sensing.mode`, `summary_file`). Parameter overrides for the whole
+//! parameters with `-p` (`scenario_file`, `seed`; the per-UAV nodes also `uav_id`, the
+//! simulator `steps`, `sensing.mode`, `summary_file`). Parameter overrides for the whole
 //! fleet (`-p` of `hcas launch`, `--policy`, `--realtime`) go into one generated
 //! parameter file with a `/**` section, after being checked against every node
 //! (a node refuses a `-p` it does not read, rclcpp-style wildcard sections it
@@ -397,6 +397,10 @@ fn spawn_uav_nodes(
             let mut args = common.to_vec();
             args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
             args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
+            args.extend([
+                "-p".into(),
+                format!("seed:={}", cfg.seed.unwrap_or(spec.seed)),
+            ]);
             group.push((fqn, Member { kind, argv: args }));
         }
         match cfg.processes {
@@ -503,16 +507,10 @@ fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
         .collect::<Result<Vec<_>, _>>()?;
     let fleet = FleetParams::resolve(&files, &cfg.overrides, &spec.uav_ids())?;
     let reach_m = neighbour_ranges_m(&fleet).into_iter().fold(0.0, f64::max);
-    let c = fleet.sim.comm;
-    if !c.is_perfect_within(reach_m) {
+    let range_m = fleet.sim.comm.range_m;
+    if range_m < reach_m {
         bail!(
-            "comm.*: loss_probability {}, delay_s {}, range_m {} (below the layers' \
-             {reach_m:.1} m): a DDS launch delivers every intent over DDS itself; the \
-             imperfect link is simulated by in-process runs (`hcas simulate`, `hcas \
-             experiment`)",
-            c.loss_probability,
-            c.delay_s,
-            c.range_m
+            "comm.range_m {range_m}: below the layers' {reach_m:.1} m, a range that a DDS              launch does not model (its nodes model loss and delay); in-process runs              (`hcas simulate`, `hcas experiment`) do"
         );
     }
     Ok((spec, fleet))

@@ -56,6 +56,9 @@ pub struct RecordedRun<'a> {
     pub path: Option<ClosedPath>,
     /// The steps the run flew (`hcas_run`): a message stamped later is not of the run.
     pub steps: u64,
+    /// The run's intent link (its parameter files and overrides) and seed.
+    pub comm: hcas_stack::comm::CommParams,
+    pub seed: u64,
 }
 
 /// What `replay --node` found.
@@ -78,7 +81,14 @@ pub fn replay_node(kind: NodeKind, run: &RecordedRun<'_>) -> Result<NodeReplay> 
         deadline_s: 1.0,
         wait_for_recorder: false,
     };
-    let common = UavCommon::of_run(run.uav, run.fleet.clone(), &run.params, stepping);
+    let common = UavCommon::of_run(
+        run.uav,
+        run.fleet.clone(),
+        &run.params,
+        stepping,
+        run.comm,
+        run.seed,
+    );
     let period_s = common.vehicle.period_s;
     let u = &run.params;
     match kind {

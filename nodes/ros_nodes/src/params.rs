@@ -6,7 +6,8 @@
 //! |---|---|---|
 //! | `scenario_file` | all | the scenario (fleet, paths, obstacles) |
 //! | `uav_id` | the five per-UAV nodes | which UAV of the scenario the node serves |
-//! | `seed`, `steps`, `sensing.mode` | sensing_sim | the run (the scenario's values unless overridden) |
+//! | `seed` | all | the run's seed (the scenario's unless overridden): sensing, and the intent link's losses |
+//! | `steps`, `sensing.mode` | sensing_sim | the run (the scenario's values unless overridden) |
 //! | `summary_file` | sensing_sim | where to write the run's JSON summary (`""`: none) |
 //!
 //! Everything else comes from `params/paper.yaml` (or the file given instead).
@@ -25,6 +26,7 @@ use hcas_core::scenario::{Scenario, SensingMode, MAX_STEPS};
 use hcas_dmpc_controller::DmpcParams;
 use hcas_path_planner::replan::PlannerParams;
 use hcas_reactive_guard::ReactiveParams;
+use hcas_stack::comm::CommParams;
 use hcas_stack::fleet_params::{policy_from_params, SimParams, SteppingParams, UavParams};
 
 fn scenario(p: &ParamSet, vehicle: &VehicleParams) -> Result<Scenario, ParamError> {
@@ -33,7 +35,13 @@ fn scenario(p: &ParamSet, vehicle: &VehicleParams) -> Result<Scenario, ParamErro
         .map_err(|e| p.invalid_relation("scenario_file", &format!("a valid scenario ({e})")))
 }
 
-/// What every per-UAV node knows: its UAV, the fleet, the vehicle and the stepping.
+/// The run's `seed`.
+fn seed(p: &ParamSet) -> Result<u64, ParamError> {
+    Ok(p.i64_where("seed", "an integer ≥ 0", |s| s >= 0)? as u64)
+}
+
+/// What every per-UAV node knows: its UAV, the fleet, the vehicle, the stepping and
+/// the intent link (`comm.*` and the run's `seed`).
 #[derive(Debug, Clone)]
 pub struct UavCommon {
     pub uav_id: u32,
@@ -43,6 +51,8 @@ pub struct UavCommon {
     pub vehicle: VehicleParams,
     pub regions: RegionParams,
     pub stepping: SteppingParams,
+    pub comm: CommParams,
+    pub seed: u64,
 }
 
 impl UavCommon {
@@ -55,6 +65,8 @@ impl UavCommon {
         let vehicle = VehicleParams::from_params(p)?;
         let regions = RegionParams::from_params(p)?;
         let stepping = SteppingParams::from_params(p)?;
+        let comm = CommParams::from_params(p)?;
+        let seed = seed(p)?;
         let scenario = scenario(p, &vehicle)?;
         let fleet = scenario.uav_ids();
         let id = p.i64_where("uav_id", "an integer ≥ 0", |i| {
@@ -74,18 +86,23 @@ impl UavCommon {
                 vehicle,
                 regions,
                 stepping,
+                comm,
+                seed,
             },
             path,
         ))
     }
 
-    /// UAV `uav_id`'s common parameters in a run of `fleet` with `params` (a
-    /// replay's: the run's fleet and parameter files, lockstep).
+    /// UAV `uav_id`'s common parameters in a run of `fleet` with `params`, over the
+    /// link `comm` of the run's `seed` (a replay's: the run's fleet, parameter files and
+    /// seed, lockstep).
     pub fn of_run(
         uav_id: u32,
         fleet: Vec<u32>,
         params: &UavParams,
         stepping: SteppingParams,
+        comm: CommParams,
+        seed: u64,
     ) -> Self {
         Self {
             uav_id,
@@ -93,6 +110,8 @@ impl UavCommon {
             vehicle: params.vehicle,
             regions: params.regions,
             stepping,
+            comm,
+            seed,
         }
     }
 }
@@ -113,7 +132,7 @@ impl SimNodeParams {
         let sim = SimParams::from_params(p)?;
         let stepping = SteppingParams::from_params(p)?;
         let scenario = scenario(p, &sim.vehicle)?;
-        let seed = p.i64_where("seed", "an integer ≥ 0", |s| s >= 0)? as u64;
+        let seed = seed(p)?;
         let steps = p.i64_where("steps", &format!("an integer in [1, {MAX_STEPS}]"), |s| {
             u64::try_from(s).is_ok_and(|s| (1..=MAX_STEPS).contains(&s))
         })? as u64;

@@ -12,7 +12,7 @@ use hcas_stack::stack::ReactiveStage;
 use crate::host::{
     Completion, Depth, Input, NodeSpec, Output, Outputs, Realtime, Role, StepInputs, StepNode,
 };
-use crate::inputs::fleet_intents;
+use crate::inputs::{fleet_intents, IntentLink};
 use crate::params::ReactiveNodeParams;
 use crate::topics;
 
@@ -38,6 +38,7 @@ pub const SPEC: NodeSpec = NodeSpec {
 pub struct ReactiveGuardNode {
     uav_id: u32,
     period_s: f64,
+    intents: IntentLink,
     stage: ReactiveStage,
 }
 
@@ -50,6 +51,7 @@ impl StepNode for ReactiveGuardNode {
         Ok(Self {
             uav_id: c.uav_id,
             period_s: c.vehicle.period_s,
+            intents: IntentLink::new(c),
             stage: ReactiveStage::new(c.uav_id, p.reactive, c.vehicle, c.regions, &p.perception),
         })
     }
@@ -59,7 +61,9 @@ impl StepNode for ReactiveGuardNode {
         let own = convert::uav_state(&inputs.require(&STATE)?.pose);
         let objects = convert::obstacles(inputs.require(&DETECTIONS)?)?;
         let status = convert::conflict_status(inputs.require(&CONFLICTS)?)?;
-        let fleet = fleet_intents(inputs, &FLEET_INTENT)?;
+        let fleet = self
+            .intents
+            .read(k, &own, fleet_intents(inputs, &FLEET_INTENT)?);
         let cmd = self.stage.step(k, &own, &status, &fleet, &objects);
         let mut out = Outputs::default();
         out.put(

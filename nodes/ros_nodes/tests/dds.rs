@@ -207,6 +207,35 @@ async fn lockstep_dds_run_equals_the_in_process_run() {
     }
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "opens DDS participants: run inside tests/netns.sh"]
+async fn a_lockstep_launch_over_a_lossy_late_link_equals_the_in_process_run() {
+    // 30 % of intent deliveries lost and every intent 0.5 s late: each node keeps what
+    // its UAV's end of the link delivers, from the run's seed, as the in-process
+    // runner's links do.
+    const STEPS: u64 = 600;
+    let overrides = vec![
+        ("comm.loss_probability".to_string(), ParamValue::Double(0.3)),
+        ("comm.delay_s".to_string(), ParamValue::Double(0.5)),
+    ];
+    let local = in_process("params/scenarios/paper.yaml", STEPS, &overrides);
+    // The link changes the run: some UAV flies otherwise than over a perfect link.
+    let perfect = in_process("params/scenarios/paper.yaml", STEPS, &[]);
+    let moved = perfect
+        .frames
+        .iter()
+        .zip(&local.frames)
+        .flat_map(|(a, b)| a.uavs.iter().zip(&b.uavs))
+        .map(|(u, v)| (u.state.x - v.state.x).hypot(u.state.y - v.state.y))
+        .fold(0.0, f64::max);
+    assert!(moved > 1.0, "the lossy link moved no UAV: {moved} m");
+    let mut cfg = config("params/scenarios/paper.yaml", 50, STEPS, "lossy-link");
+    cfg.processes = Processes::PerUav;
+    cfg.overrides = overrides;
+    let dds = launch_and_wait(&cfg, 600).await;
+    assert_same_run(&dds, &local);
+}
+
 fn no_params(_: &ParamSet) -> Result<(), ParamError> {
     Ok(())
 }

@@ -1,6 +1,6 @@
-//! The intent link between UAVs in an in-process run: what each UAV receives of
-//! `/fleet/intent` when the link loses, delays or does not reach (`comm.*` of the
-//! simulator's parameters; the paper assumes a perfect link, the default).
+//! The intent link between UAVs: what each UAV receives of `/fleet/intent` when the
+//! link loses, delays or does not reach (`comm.*`, read by every node; the paper
+//! assumes a perfect link, the default).
 //!
 //! - **Delay**: an intent stamped k arrives at step k + 1 + d, d = round(`delay_s`/T)
 //!   (d = 0: the next step, as over a perfect link).
@@ -16,6 +16,11 @@
 //!   however old ([`hcas_core::Intent::position_at`] extrapolates past its horizon at its
 //!   last velocity). UAVs do not sense each other here, so a stale neighbour is not
 //!   corrected by a sensed state.
+//!
+//! [`Links`] is the whole fleet's link (the in-process runner); [`Receiver`] is one
+//! UAV's end of it (the DDS nodes, which hear every intent of `/fleet/intent` and keep
+//! what the link would have delivered). Both decide each delivery by the same rule, so a
+//! launch and an in-process run of the same seed hold the same intents.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
@@ -25,7 +30,7 @@ use hcas_core::spatial::Grid;
 use hcas_core::Intent;
 use nalgebra::Point2;
 
-/// `comm.*` of the simulator's parameters.
+/// `comm.*` (the `/**` section: the simulator and every per-UAV node read it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommParams {
     /// Probability that one delivery of one intent is lost, in [0, 1].
@@ -105,11 +110,11 @@ impl Links {
                 let from = intent.state.position();
                 receivers.candidates(&from, self.params.range_m, &mut near);
                 for &r in &near {
-                    let in_range = (positions[r] - from).norm() <= self.params.range_m;
-                    if r == sender || !in_range || self.lost(step, ids[r], intent.uav_id) {
-                        continue;
+                    if r != sender
+                        && delivered(&self.params, self.seed, step, ids[r], positions[r], intent)
+                    {
+                        self.held[r].insert(sender, Arc::clone(intent));
                     }
-                    self.held[r].insert(sender, Arc::clone(intent));
                 }
             }
         }
@@ -123,18 +128,116 @@ impl Links {
     pub fn held(&self, index: usize) -> impl Iterator<Item = &Intent> {
         self.held[index].values().map(|i| i.as_ref())
     }
+}
 
-    /// Whether the delivery at `step` of `sender`'s intent to `receiver` is lost.
-    fn lost(&self, step: u64, receiver: u32, sender: u32) -> bool {
-        let p = self.params.loss_probability;
-        if p <= 0.0 {
-            return false;
+/// Whether `intent`, due at `step`, reaches UAV `receiver` at `at` then: within
+/// `range_m` of where it was sent from, and not lost.
+fn delivered(
+    params: &CommParams,
+    seed: u64,
+    step: u64,
+    receiver: u32,
+    at: Point2<f64>,
+    intent: &Intent,
+) -> bool {
+    (at - intent.state.position()).norm() <= params.range_m
+        && !lost(params, seed, step, receiver, intent.uav_id)
+}
+
+/// Whether the delivery at `step` of `sender`'s intent to `receiver` is lost.
+fn lost(params: &CommParams, seed: u64, step: u64, receiver: u32, sender: u32) -> bool {
+    let p = params.loss_probability;
+    if p <= 0.0 {
+        return false;
+    }
+    let key =
+        mix(mix(mix(seed ^ 0x636f_6d6d) ^ step) ^ u64::from(receiver) << 32 ^ u64::from(sender));
+    // 53 random bits as a uniform draw in [0, 1).
+    ((key >> 11) as f64) * (1.0 / (1u64 << 53) as f64) < p
+}
+
+/// One UAV's end of the link, for a node that hears every intent of `/fleet/intent`
+/// as a perfect link brings it: it keeps what [`Links`] would have delivered to this
+/// UAV. An intent stamped s is due at s + 1 + d; it is delivered at the first step at
+/// or after that (the step itself in lockstep, where each step hears the fleet's
+/// intents of k − 1), by the same rule as [`Links`], the draw keyed by the step it was
+/// due.
+#[derive(Debug, Clone)]
+pub struct Receiver {
+    params: CommParams,
+    seed: u64,
+    own_id: u32,
+    delay_steps: u64,
+    max_age_steps: u64,
+    /// Heard and not yet due, by (due step, sender).
+    pending: BTreeMap<(u64, u32), Intent>,
+    /// The newest stamp heard from each sender: an intent heard again (realtime keeps
+    /// each sender's newest), or older than one heard, is not queued.
+    heard: BTreeMap<u32, u64>,
+    /// The newest intent delivered from each sender.
+    held: BTreeMap<u32, Intent>,
+}
+
+impl Receiver {
+    /// UAV `own_id`'s end of a link of `params`, in a run of `seed` flown at `period_s`.
+    pub fn new(params: CommParams, seed: u64, own_id: u32, period_s: f64) -> Self {
+        Self {
+            params,
+            seed,
+            own_id,
+            delay_steps: params.delay_steps(period_s),
+            max_age_steps: (params.max_age_s / period_s).round() as u64,
+            pending: BTreeMap::new(),
+            heard: BTreeMap::new(),
+            held: BTreeMap::new(),
         }
-        let key = mix(mix(mix(self.seed ^ 0x636f_6d6d) ^ step)
-            ^ u64::from(receiver) << 32
-            ^ u64::from(sender));
-        // 53 random bits as a uniform draw in [0, 1).
-        ((key >> 11) as f64) * (1.0 / (1u64 << 53) as f64) < p
+    }
+
+    /// Step `step`, the UAV at `at`: takes the intents heard (`fleet`, in fleet order),
+    /// and returns the UAV's own intents among them and every neighbour intent it holds
+    /// after this step's deliveries, in the order of `fleet_ids` (the fleet's ids).
+    pub fn receive(
+        &mut self,
+        step: u64,
+        at: Point2<f64>,
+        fleet: Vec<Intent>,
+        fleet_ids: &[u32],
+    ) -> Vec<Intent> {
+        let mut own = Vec::new();
+        for intent in fleet {
+            if intent.uav_id == self.own_id {
+                own.push(intent);
+                continue;
+            }
+            match self.heard.get(&intent.uav_id) {
+                Some(&newest) if newest >= intent.step => continue,
+                _ => self.heard.insert(intent.uav_id, intent.step),
+            };
+            let due = intent.step + 1 + self.delay_steps;
+            self.pending.insert((due, intent.uav_id), intent);
+        }
+        while let Some(entry) = self.pending.first_entry() {
+            let (due, _) = *entry.key();
+            if due > step {
+                break;
+            }
+            let intent = entry.remove();
+            if delivered(&self.params, self.seed, due, self.own_id, at, &intent) {
+                self.held.insert(intent.uav_id, intent);
+            }
+        }
+        let oldest = step.saturating_sub(self.max_age_steps);
+        self.held.retain(|_, i| i.step >= oldest);
+        let order = |id: u32| {
+            fleet_ids
+                .iter()
+                .position(|&f| f == id)
+                .unwrap_or(usize::MAX)
+        };
+        let mut neighbours: Vec<Intent> = self.held.values().cloned().collect();
+        neighbours.sort_by_key(|i| (order(i.uav_id), i.uav_id));
+        own.extend(neighbours);
+        own
     }
 }
 
@@ -231,6 +334,73 @@ mod tests {
         assert!((share - 0.3).abs() < 0.015, "{share}");
         assert_eq!(a, run(7));
         assert_ne!(a, run(8));
+    }
+
+    #[test]
+    fn each_receiver_holds_what_the_fleet_s_links_deliver_to_it() {
+        // Four UAVs on circles of different radii, 150 m range, 30 % loss, 0.3 s delay,
+        // 1 s memory: in and out of range, lost, delayed and aged out. Each receiver,
+        // hearing the whole fleet's intents of k − 1 every step (lockstep), holds what
+        // the fleet's links deliver to it, and its own intent of k − 1 comes first.
+        let ids = [4, 1, 7, 2];
+        let mut links = Links::new(params(0.3, 0.3, 150.0), 11, ids.len(), 0.1);
+        let mut receivers: Vec<Receiver> = ids
+            .iter()
+            .map(|&id| Receiver::new(params(0.3, 0.3, 150.0), 11, id, 0.1))
+            .collect();
+        let position = |i: usize, k: u64| {
+            let a = k as f64 * 0.02 * (i + 1) as f64;
+            let r = 40.0 + 60.0 * i as f64;
+            Point2::new(r * a.cos(), r * a.sin())
+        };
+        let mut last: Vec<Intent> = Vec::new();
+        let (mut held_total, mut compared) = (0, 0);
+        for k in 0..400u64 {
+            let pos: Vec<Point2<f64>> = (0..ids.len()).map(|i| position(i, k)).collect();
+            links.deliver(k, &ids, &pos);
+            for (i, r) in receivers.iter_mut().enumerate() {
+                let got = r.receive(k, pos[i], last.clone(), &ids);
+                let (own, others) = got.split_at(usize::from(k > 0));
+                if k > 0 {
+                    assert_eq!((own[0].uav_id, own[0].step), (ids[i], k - 1));
+                }
+                let others: Vec<(u32, u64)> = others.iter().map(|x| (x.uav_id, x.step)).collect();
+                assert_eq!(others, held_steps(&links, i), "step {k}, UAV {}", ids[i]);
+                held_total += others.len();
+                compared += 1;
+            }
+            last = (0..ids.len())
+                .map(|i| {
+                    let p = position(i, k);
+                    let mut sent = intent(ids[i], k, 0.0);
+                    sent.state = UavState::new(p.x, p.y, 0.0);
+                    sent
+                })
+                .collect();
+            links.send(&last);
+        }
+        // Neither always empty nor always full.
+        assert!(
+            held_total > compared / 2 && held_total < 3 * compared,
+            "{held_total} of {compared}"
+        );
+    }
+
+    #[test]
+    fn a_receiver_queues_an_intent_heard_again_once() {
+        // Realtime keeps each sender's newest: the same intent heard on three steps is
+        // delivered once, at its due step, and an older one heard later is ignored.
+        let mut r = Receiver::new(params(0.0, 0.2, 1000.0), 1, 1, 0.1);
+        let at = Point2::new(0.0, 0.0);
+        let i5 = intent(2, 5, 10.0);
+        assert!(r.receive(6, at, vec![i5.clone()], &[1, 2]).is_empty());
+        assert!(r.receive(7, at, vec![i5.clone()], &[1, 2]).is_empty());
+        let got = r.receive(8, at, vec![i5.clone(), intent(2, 4, 10.0)], &[1, 2]);
+        assert_eq!(
+            got.iter().map(|i| (i.uav_id, i.step)).collect::<Vec<_>>(),
+            vec![(2, 5)]
+        );
+        assert!(r.pending.is_empty());
     }
 
     #[test]

@@ -178,6 +178,8 @@ pub fn replay_node(
             params: up,
             path,
             steps: run.steps,
+            comm: fleet.sim.comm,
+            seed: run.seed,
         },
     )
 }
