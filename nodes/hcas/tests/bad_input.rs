@@ -228,7 +228,7 @@ fn zero_steps_zero_tests_seed_overflow_and_oversized_launches_are_named_errors()
                 "-p",
                 "comm.range_m:=500.0",
             ][..],
-            "comm.range_m 500: below the layers' 748.7 m",
+            "comm.range_m 500: below the layers' 748.7 m, a range that a DDS launch does not model",
         ),
     ] {
         let (ok, err) = hcas(args);

@@ -510,7 +510,9 @@ fn resolve(cfg: &LaunchConfig) -> Result<(ScenarioFile, FleetParams)> {
     let range_m = fleet.sim.comm.range_m;
     if range_m < reach_m {
         bail!(
-            "comm.range_m {range_m}: below the layers' {reach_m:.1} m, a range that a DDS              launch does not model (its nodes model loss and delay); in-process runs              (`hcas simulate`, `hcas experiment`) do"
+            "comm.range_m {range_m}: below the layers' {reach_m:.1} m, a range that a DDS \
+             launch does not model (its nodes model loss and delay); in-process runs \
+             (`hcas simulate`, `hcas experiment`) do"
         );
     }
     Ok((spec, fleet))
