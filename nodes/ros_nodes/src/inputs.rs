@@ -10,9 +10,8 @@ use hcas_msgs::msg;
 use hcas_stack::comm::Receiver;
 use hcas_stack::convert;
 
-use crate::params::UavCommon;
-
 use crate::host::{Input, StepInputs};
+use crate::params::UavCommon;
 
 /// The newest `reference_path`, decoded once per revision.
 #[derive(Debug, Default)]
@@ -55,25 +54,27 @@ pub fn fleet_intents(inputs: &StepInputs<'_>, input: &Input<msg::Intent>) -> Res
 /// ([`hcas_stack::comm::Receiver`]: loss and delay as the in-process runner's links,
 /// from the run's seed, so a launch holds the intents an in-process run holds).
 #[derive(Debug)]
-pub struct IntentLink {
-    receiver: Option<Receiver>,
-    fleet: Vec<u32>,
-}
+pub struct IntentLink(Option<Receiver>);
 
 impl IntentLink {
     pub fn new(c: &UavCommon) -> Self {
-        let lossy = c.comm.loss_probability > 0.0 || c.comm.delay_s > 0.0;
-        Self {
-            receiver: lossy.then(|| Receiver::new(c.comm, c.seed, c.uav_id, c.vehicle.period_s)),
-            fleet: c.fleet.clone(),
-        }
+        let receiver = (!c.comm.is_lossless_and_prompt()).then(|| {
+            Receiver::new(
+                c.comm,
+                c.seed,
+                c.uav_id,
+                c.fleet.clone(),
+                c.vehicle.period_s,
+            )
+        });
+        Self(receiver)
     }
 
     /// Step `step`, the UAV at `own`: the intents its layers read of those heard.
     pub fn read(&mut self, step: u64, own: &UavState, heard: Vec<Intent>) -> Vec<Intent> {
-        match &mut self.receiver {
+        match &mut self.0 {
             None => heard,
-            Some(r) => r.receive(step, own.position(), heard, &self.fleet),
+            Some(r) => r.receive(step, own.position(), heard),
         }
     }
 }

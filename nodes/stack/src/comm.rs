@@ -57,12 +57,22 @@ impl CommParams {
     /// Whether every UAV receives every intent within `reach_m` of it on the next step,
     /// as over a perfect link (no loss, no delay, a range beyond `reach_m`).
     pub fn is_perfect_within(&self, reach_m: f64) -> bool {
-        self.loss_probability == 0.0 && self.delay_s == 0.0 && self.range_m >= reach_m
+        self.is_lossless_and_prompt() && self.range_m >= reach_m
+    }
+
+    /// Whether no intent is lost or late (whatever the range).
+    pub fn is_lossless_and_prompt(&self) -> bool {
+        self.loss_probability == 0.0 && self.delay_s == 0.0
     }
 
     /// The delay in steps of `period_s`.
     pub fn delay_steps(&self, period_s: f64) -> u64 {
         (self.delay_s / period_s).round() as u64
+    }
+
+    /// `max_age_s` in steps of `period_s`.
+    pub fn max_age_steps(&self, period_s: f64) -> u64 {
+        (self.max_age_s / period_s).round() as u64
     }
 }
 
@@ -86,7 +96,7 @@ impl Links {
             params,
             seed,
             delay_steps: params.delay_steps(period_s),
-            max_age_steps: (params.max_age_s / period_s).round() as u64,
+            max_age_steps: params.max_age_steps(period_s),
             in_flight: VecDeque::new(),
             held: vec![BTreeMap::new(); uavs],
         }
@@ -167,6 +177,8 @@ pub struct Receiver {
     params: CommParams,
     seed: u64,
     own_id: u32,
+    /// The fleet's ids, in fleet order.
+    fleet_ids: Vec<u32>,
     delay_steps: u64,
     max_age_steps: u64,
     /// Heard and not yet due, by (due step, sender).
@@ -174,19 +186,28 @@ pub struct Receiver {
     /// The newest stamp heard from each sender: an intent heard again (realtime keeps
     /// each sender's newest), or older than one heard, is not queued.
     heard: BTreeMap<u32, u64>,
-    /// The newest intent delivered from each sender.
-    held: BTreeMap<u32, Intent>,
+    /// The newest intent delivered from each sender, by (the sender's fleet index, id):
+    /// in fleet order, as [`Links::held`].
+    held: BTreeMap<(usize, u32), Intent>,
 }
 
 impl Receiver {
-    /// UAV `own_id`'s end of a link of `params`, in a run of `seed` flown at `period_s`.
-    pub fn new(params: CommParams, seed: u64, own_id: u32, period_s: f64) -> Self {
+    /// UAV `own_id`'s end of a link of `params`, in a run of `seed` of the fleet
+    /// `fleet_ids` (in fleet order) flown at `period_s`.
+    pub fn new(
+        params: CommParams,
+        seed: u64,
+        own_id: u32,
+        fleet_ids: Vec<u32>,
+        period_s: f64,
+    ) -> Self {
         Self {
             params,
             seed,
             own_id,
+            fleet_ids,
             delay_steps: params.delay_steps(period_s),
-            max_age_steps: (params.max_age_s / period_s).round() as u64,
+            max_age_steps: params.max_age_steps(period_s),
             pending: BTreeMap::new(),
             heard: BTreeMap::new(),
             held: BTreeMap::new(),
@@ -195,14 +216,8 @@ impl Receiver {
 
     /// Step `step`, the UAV at `at`: takes the intents heard (`fleet`, in fleet order),
     /// and returns the UAV's own intents among them and every neighbour intent it holds
-    /// after this step's deliveries, in the order of `fleet_ids` (the fleet's ids).
-    pub fn receive(
-        &mut self,
-        step: u64,
-        at: Point2<f64>,
-        fleet: Vec<Intent>,
-        fleet_ids: &[u32],
-    ) -> Vec<Intent> {
+    /// after this step's deliveries, in fleet order.
+    pub fn receive(&mut self, step: u64, at: Point2<f64>, fleet: Vec<Intent>) -> Vec<Intent> {
         let mut own = Vec::new();
         for intent in fleet {
             if intent.uav_id == self.own_id {
@@ -223,20 +238,14 @@ impl Receiver {
             }
             let intent = entry.remove();
             if delivered(&self.params, self.seed, due, self.own_id, at, &intent) {
-                self.held.insert(intent.uav_id, intent);
+                let id = intent.uav_id;
+                let index = self.fleet_ids.iter().position(|&f| f == id);
+                self.held.insert((index.unwrap_or(usize::MAX), id), intent);
             }
         }
         let oldest = step.saturating_sub(self.max_age_steps);
         self.held.retain(|_, i| i.step >= oldest);
-        let order = |id: u32| {
-            fleet_ids
-                .iter()
-                .position(|&f| f == id)
-                .unwrap_or(usize::MAX)
-        };
-        let mut neighbours: Vec<Intent> = self.held.values().cloned().collect();
-        neighbours.sort_by_key(|i| (order(i.uav_id), i.uav_id));
-        own.extend(neighbours);
+        own.extend(self.held.values().cloned());
         own
     }
 }
@@ -346,7 +355,7 @@ mod tests {
         let mut links = Links::new(params(0.3, 0.3, 150.0), 11, ids.len(), 0.1);
         let mut receivers: Vec<Receiver> = ids
             .iter()
-            .map(|&id| Receiver::new(params(0.3, 0.3, 150.0), 11, id, 0.1))
+            .map(|&id| Receiver::new(params(0.3, 0.3, 150.0), 11, id, ids.to_vec(), 0.1))
             .collect();
         let position = |i: usize, k: u64| {
             let a = k as f64 * 0.02 * (i + 1) as f64;
@@ -359,7 +368,7 @@ mod tests {
             let pos: Vec<Point2<f64>> = (0..ids.len()).map(|i| position(i, k)).collect();
             links.deliver(k, &ids, &pos);
             for (i, r) in receivers.iter_mut().enumerate() {
-                let got = r.receive(k, pos[i], last.clone(), &ids);
+                let got = r.receive(k, pos[i], last.clone());
                 let (own, others) = got.split_at(usize::from(k > 0));
                 if k > 0 {
                     assert_eq!((own[0].uav_id, own[0].step), (ids[i], k - 1));
@@ -390,12 +399,12 @@ mod tests {
     fn a_receiver_queues_an_intent_heard_again_once() {
         // Realtime keeps each sender's newest: the same intent heard on three steps is
         // delivered once, at its due step, and an older one heard later is ignored.
-        let mut r = Receiver::new(params(0.0, 0.2, 1000.0), 1, 1, 0.1);
+        let mut r = Receiver::new(params(0.0, 0.2, 1000.0), 1, 1, vec![1, 2], 0.1);
         let at = Point2::new(0.0, 0.0);
         let i5 = intent(2, 5, 10.0);
-        assert!(r.receive(6, at, vec![i5.clone()], &[1, 2]).is_empty());
-        assert!(r.receive(7, at, vec![i5.clone()], &[1, 2]).is_empty());
-        let got = r.receive(8, at, vec![i5.clone(), intent(2, 4, 10.0)], &[1, 2]);
+        assert!(r.receive(6, at, vec![i5.clone()]).is_empty());
+        assert!(r.receive(7, at, vec![i5.clone()]).is_empty());
+        let got = r.receive(8, at, vec![i5.clone(), intent(2, 4, 10.0)]);
         assert_eq!(
             got.iter().map(|i| (i.uav_id, i.step)).collect::<Vec<_>>(),
             vec![(2, 5)]
