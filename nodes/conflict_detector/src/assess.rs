@@ -43,9 +43,9 @@ pub(crate) struct Object<'a> {
     pub early_range_m: f64,
     /// Its predicted centre.
     pub at: Prediction<'a>,
-    /// Where given, another prediction that resuming tracking must clear in Ω_i (the
-    /// keep test).
-    pub resumed: Option<Prediction<'a>>,
+    /// Other predictions that resuming tracking must clear in Ω_i (the keep test),
+    /// each at steps 0..=[`Context::prediction_steps`].
+    pub resumed: &'a [Prediction<'a>],
     /// Whether a neighbour's release margin applies.
     pub closing: bool,
 }
@@ -102,6 +102,11 @@ impl<'a> Context<'a> {
         }
     }
 
+    /// Steps of the predictions judged: k + 0..=this (τ_w/T).
+    pub(crate) fn prediction_steps(&self) -> usize {
+        self.tracking.len() - 1
+    }
+
     /// The own position at k, which distances are measured from.
     pub(crate) fn own_position(&self) -> Point2<f64> {
         self.tracking[0]
@@ -128,14 +133,14 @@ impl<'a> Context<'a> {
         geometry::min_distance(own, &o, object.radius_m, self.period_s)
     }
 
-    /// Resuming tracking, judged against both predictions of the object.
+    /// Resuming tracking, judged against every prediction of the object.
     fn min_tracking(&self, object: &Object) -> (f64, f64) {
         let on_intent = self.min_of(&self.tracking, object.at, object);
         object
             .resumed
-            .map(|r| self.min_of(&self.tracking, r, object))
-            .filter(|on_resumed| on_resumed.0 < on_intent.0)
-            .unwrap_or(on_intent)
+            .iter()
+            .map(|r| self.min_of(&self.tracking, *r, object))
+            .fold(on_intent, |a, b| if b.0 < a.0 { b } else { a })
     }
 
     /// The object's region by its distance (Ω_o out to the early range), None beyond.
@@ -345,37 +350,71 @@ mod tests {
         assert!(!detect_with(10.0, &plan, &abreast).any());
     }
 
-    #[test]
-    fn a_neighbour_resolving_too_is_released_only_if_its_straight_course_keeps_clear() {
-        // A neighbour 45 m to the left (Ω_i) converging at 0.4 rad, and its intent of
-        // k−1: turning away (left) at ω_max. Own plan in force: turning away (right).
-        let own = UavState::new(0.0, 0.0, 0.0);
-        let start = UavState::new(0.0, 45.0, -0.4);
-        let away = |layer: Layer| Intent {
+    /// The intent of k−1 of neighbour 2 at `start` (its state at k) turning at
+    /// `rate_rad_s` for 61 steps, flown by `layer`.
+    fn turning_intent(start: UavState, rate_rad_s: f64, layer: Layer) -> Intent {
+        Intent {
             uav_id: 2,
             step: 99,
             layer,
             dt_s: 0.1,
             speed_m_s: 19.0,
             state: start,
-            predicted: VEHICLE.rollout(&start, &[0.6; 61]),
-            controls: vec![0.6; 61],
-        };
+            predicted: VEHICLE.rollout(&start, &[rate_rad_s; 61]),
+            controls: vec![rate_rad_s; 61],
+        }
+    }
+
+    /// Asserts that the own UAV at the origin heading east, its plan in force a hard
+    /// right turn, keeps neighbour 2 (intent by `intent(layer)`) with the reactive
+    /// layer whatever resolution the neighbour's intent is, predicted within
+    /// `below_m`, and releases it when the intent is tracking.
+    fn assert_kept_only_while_resolving(intent: impl Fn(Layer) -> Intent, below_m: f64) {
+        let own = UavState::new(0.0, 0.0, 0.0);
         let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
-        // Its intent tracking: the two turns keep both the plan and resuming tracking
-        // clear (about 42 m > R_s + 5 m): released.
-        let tracking = run_with_plan(own, &plan, &[away(Layer::Track)], &[]);
+        let tracking = run_with_plan(own, &plan, &[intent(Layer::Track)], &[]);
         assert!(!tracking.any(), "{tracking:?}");
-        // Its intent a resolution (reactive or DMPC): it may resume tracking when this
-        // UAV does; straight on from k it comes within about 16 m of the tracking
-        // roll-out, so the pair stays with the reactive layer.
         for layer in [Layer::Reactive, Layer::Dmpc] {
-            let s = run_with_plan(own, &plan, &[away(layer)], &[]);
+            let s = run_with_plan(own, &plan, &[intent(layer)], &[]);
             assert!(s.inner && !s.middle && !s.outer, "{layer:?}: {s:?}");
             let c = s.conflicts[0];
             assert_eq!((c.object_id, c.region), (2, Region::Inner));
-            assert!(c.predicted_min_distance_m < 20.0, "{c:?}");
+            assert!(c.predicted_min_distance_m < below_m, "{c:?}");
         }
+    }
+
+    #[test]
+    fn a_neighbour_resolving_too_is_released_only_if_its_straight_course_keeps_clear() {
+        // A neighbour 45 m to the left (Ω_i) converging at 0.4 rad, and its intent of
+        // k−1: turning away (left) at ω_max. Own plan in force: turning away (right).
+        // Its intent tracking: the two turns keep both the plan and resuming tracking
+        // clear (about 42 m > R_s + 5 m): released. Its intent a resolution (reactive
+        // or DMPC): it may resume tracking when this UAV does; straight on from k it
+        // comes within about 16 m of the tracking roll-out, so the pair stays with the
+        // reactive layer.
+        let start = UavState::new(0.0, 45.0, -0.4);
+        assert_kept_only_while_resolving(|layer| turning_intent(start, 0.6, layer), 20.0);
+    }
+
+    #[test]
+    fn a_neighbour_resolving_too_is_released_only_if_no_turn_back_at_omega_max_conflicts() {
+        // Opposite courses 36 m apart: the neighbour 40 m ahead and 36 m to the left
+        // (Ω_i, 53.8 m away), flying west, its intent of k−1 turning away (right, north)
+        // at ω_max. Own plan in force: turning away (right). Straight on, each UAV
+        // resuming its course passes the other at 36 m, clear of R_s + 5 m; but the
+        // neighbour resuming its path may turn back towards this UAV: at ω_max it
+        // closes 31.7·(1 − cos(0.6·1.05 s)) = 6.1 m by the time the two are abeam.
+        // Its intent tracking (no resolution to resume from): released; a resolution:
+        // the turn back comes within R_s + 5 m of the tracking roll-out, so the pair
+        // stays with the reactive layer.
+        let start = UavState::new(40.0, 36.0, PI);
+        assert_kept_only_while_resolving(|layer| turning_intent(start, -0.6, layer), 31.0);
+        // Farther abeam (48 m), even the turn back clears: released.
+        let own = UavState::new(0.0, 0.0, 0.0);
+        let plan = VEHICLE.rollout(&own, &[-0.6; 50]);
+        let far = turning_intent(UavState::new(40.0, 48.0, PI), -0.6, Layer::Reactive);
+        let s = run_with_plan(own, &plan, &[far], &[]);
+        assert!(!s.any(), "{s:?}");
     }
 
     #[test]

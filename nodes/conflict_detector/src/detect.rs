@@ -6,6 +6,7 @@ use hcas_core::intent::Intent;
 use hcas_core::path::ClosedPath;
 use hcas_core::regions::{Region, RegionParams};
 use hcas_core::{Layer, ObjectKind, ObjectSnapshot, UavState, VehicleParams};
+use nalgebra::Point2;
 
 use crate::assess::{Context, Object, Prediction};
 use crate::blocking::blocking;
@@ -73,6 +74,7 @@ fn neighbour_conflicts(
     let period_s = vehicle.period_s;
     let own = context.own_position();
     let own_velocity = inputs.own.velocity(vehicle.speed_m_s);
+    let steps = context.prediction_steps();
     let mut conflicts = Vec::new();
     for intent in inputs.intents.iter().filter(|i| i.uav_id != inputs.own_id) {
         // The neighbour at k, as its intent of k−1 predicts it.
@@ -81,10 +83,33 @@ fn neighbour_conflicts(
             intent.velocity_at(inputs.step),
         );
         let at = |j: usize| intent.position_at(inputs.step + j as u64);
+        let closing = (p0 - own).dot(&(v0 - own_velocity)) < 0.0;
         // A neighbour resolving a conflict may resume tracking when this UAV does:
-        // straight on from its state at k stands for that unknown roll-out.
-        let straight = |j: usize| p0 + v0 * (j as f64 * period_s);
+        // its unknown roll-out is bounded by flying straight on from its state at k
+        // and, while the pair closes, by turning back either way at ω_max.
         let resolving = matches!(intent.layer, Layer::Dmpc | Layer::Reactive);
+        let straight = |j: usize| p0 + v0 * (j as f64 * period_s);
+        let [left, right] = if resolving && closing {
+            let start = UavState::new(p0.x, p0.y, v0.y.atan2(v0.x));
+            [1.0, -1.0].map(|sign| {
+                turning(
+                    vehicle,
+                    &start,
+                    sign * vehicle.max_heading_rate_rad_s,
+                    steps,
+                )
+            })
+        } else {
+            [Vec::new(), Vec::new()]
+        };
+        let on_left = |j: usize| left[j];
+        let on_right = |j: usize| right[j];
+        let predictions: [Prediction; 3] = [&straight, &on_left, &on_right];
+        let resumed: &[Prediction] = match (resolving, closing) {
+            (false, _) => &[],
+            (true, false) => &predictions[..1],
+            (true, true) => &predictions,
+        };
         let neighbour = Object {
             id: intent.uav_id,
             kind: ObjectKind::Uav,
@@ -92,14 +117,32 @@ fn neighbour_conflicts(
             radius_m: 0.0,
             early_range_m: params.early_range_m,
             at: &at,
-            resumed: resolving.then_some(&straight as Prediction),
-            closing: (p0 - own).dot(&(v0 - own_velocity)) < 0.0,
+            resumed,
+            closing,
         };
         if let Some(c) = context.assess(&neighbour) {
             conflicts.push(c);
         }
     }
     conflicts
+}
+
+/// Positions at k, k+1, …, k+`steps` of a UAV at `start` turning at the constant
+/// rate `rate_rad_s` (the vehicle's RK2 roll-out).
+fn turning(
+    vehicle: &VehicleParams,
+    start: &UavState,
+    rate_rad_s: f64,
+    steps: usize,
+) -> Vec<Point2<f64>> {
+    std::iter::once(start.position())
+        .chain(
+            vehicle
+                .rollout(start, &vec![rate_rad_s; steps])
+                .iter()
+                .map(UavState::position),
+        )
+        .collect()
 }
 
 /// The conflicts with the sensed objects, predicted at constant velocity; a static
@@ -128,7 +171,7 @@ fn object_conflicts(
             radius_m: o.radius_m,
             early_range_m: early,
             at: &at,
-            resumed: None,
+            resumed: &[],
             closing: true,
         };
         if let Some(c) = context.assess(&object) {

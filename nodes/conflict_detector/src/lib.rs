@@ -45,12 +45,18 @@
 //!
 //! **A neighbour resolving too** (a choice of this project): in Ω_i, whether resuming
 //! tracking would conflict with a neighbour whose intent of k−1 is a resolution
-//! (DMPC or reactive) is judged against that intent and against the neighbour flying
-//! straight on from its state at k: it may resume tracking at the step this UAV does,
-//! when its intent (turning away) no longer holds. Judged on the intent alone, the two
-//! UAVs of a pair released each other the step after both turned away, tracked into
-//! conflict again, and alternated between the reactive layer and tracking step by step
-//! for 17 s, 240 m off their paths (seed 1, UAVs 1 and 5).
+//! (DMPC or reactive) is judged against that intent and against the ways the
+//! neighbour could resume its own path from its state at k: flying straight on and,
+//! while the pair closes, turning back left or right at ω_max (whatever its path, its
+//! roll-out starts between those). It may resume tracking at the step this UAV does,
+//! when its intent (turning away) no longer holds. Judged on the intent alone, the
+//! two UAVs of a pair released each other the step after both turned away, tracked
+//! into conflict again, and alternated between the reactive layer and tracking step
+//! by step for 17 s, 240 m off their paths (seed 1, UAVs 1 and 5). Judged on straight
+//! on as well, a head-on
+//! pair released each other 55 m apart, both turned back to their paths, towards each
+//! other, and passed at 35.45 m (`params/scenarios/encounters/head-on.yaml`); with the
+//! turns, 41.84 m.
 //!
 //! While a resolution is in force (the plan departs from the tracking roll-out by
 //! more than `resolution_deviation_m`), tracking must clear R_s +

@@ -193,14 +193,15 @@ fn one_and_four_threads_give_identical_runs() {
     assert_eq!(one.stats.dmpc_solves, four.stats.dmpc_solves);
 }
 
-/// Recorded from the brute-force loop (the runner before the spatial index).
+/// Recorded from the brute-force loop (the runner before the spatial index), with
+/// the layers of today: a change to a layer that moves them is re-recorded here.
 const DETERMINISTIC: Expected = Expected {
     failures: 0,
     uav_uav: 0,
     static_failures: 0,
     dynamic: 0,
-    min_separation_m: 33.721383244876506,
-    min_uav_separation_m: 40.18949768645189,
+    min_separation_m: 33.70658377014051,
+    min_uav_separation_m: 43.7936420728957,
 };
 
 const PROBABILISTIC: Expected = Expected {

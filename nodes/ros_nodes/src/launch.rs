@@ -137,6 +137,21 @@ impl LaunchConfig {
             uavs: None,
         }
     }
+
+    /// The run's seed: `seed`, else the scenario's.
+    pub fn seed_of(&self, spec: &ScenarioFile) -> u64 {
+        self.seed.unwrap_or(spec.seed)
+    }
+
+    /// The run's length in steps: `steps`, else the scenario's.
+    pub fn steps_of(&self, spec: &ScenarioFile) -> u64 {
+        self.steps.unwrap_or(spec.steps)
+    }
+
+    /// The run's sensing model: `sensing`, else the scenario's.
+    pub fn sensing_of(&self, spec: &ScenarioFile) -> SensingMode {
+        self.sensing.unwrap_or(spec.sensing)
+    }
 }
 
 /// How `hcas launch` puts the per-UAV nodes into processes (the simulator always has
@@ -307,19 +322,13 @@ fn start_resolved(
     let nodes = spawn_uav_nodes(cfg, spec, &common)?;
     let summary_file = cfg.work_dir.join("summary.json");
     let _ = std::fs::remove_file(&summary_file);
-    let steps = cfg.steps.unwrap_or(spec.steps);
+    let steps = cfg.steps_of(spec);
     let mut args = common;
-    args.extend([
-        "-p".into(),
-        format!("seed:={}", cfg.seed.unwrap_or(spec.seed)),
-    ]);
+    args.extend(["-p".into(), format!("seed:={}", cfg.seed_of(spec))]);
     args.extend(["-p".into(), format!("steps:={steps}")]);
     args.extend([
         "-p".into(),
-        format!(
-            "sensing.mode:={}",
-            cfg.sensing.unwrap_or(spec.sensing).name()
-        ),
+        format!("sensing.mode:={}", cfg.sensing_of(spec).name()),
     ]);
     args.extend([
         "-p".into(),
@@ -397,10 +406,7 @@ fn spawn_uav_nodes(
             let mut args = common.to_vec();
             args.extend(["-r".into(), format!("__ns:=/uav{}", u.id)]);
             args.extend(["-p".into(), format!("uav_id:={}", u.id)]);
-            args.extend([
-                "-p".into(),
-                format!("seed:={}", cfg.seed.unwrap_or(spec.seed)),
-            ]);
+            args.extend(["-p".into(), format!("seed:={}", cfg.seed_of(spec))]);
             group.push((fqn, Member { kind, argv: args }));
         }
         match cfg.processes {
@@ -482,12 +488,12 @@ fn run_info(cfg: &LaunchConfig, spec: &ScenarioFile, fleet: &FleetParams) -> Run
     policies.dedup();
     RunInfo {
         scenario: spec.name.clone(),
-        seed: cfg.seed.unwrap_or(spec.seed),
+        seed: cfg.seed_of(spec),
         policy: policies.join("/"),
-        sensing: cfg.sensing.unwrap_or(spec.sensing).name().to_string(),
+        sensing: cfg.sensing_of(spec).name().to_string(),
         radius_safe_m: fleet.sim.regions.radius_safe_m,
         period_s: fleet.sim.vehicle.period_s,
-        steps: cfg.steps.unwrap_or(spec.steps),
+        steps: cfg.steps_of(spec),
         uav_ids: spec.uav_ids(),
         judge: Some(JudgeInfo {
             speed_m_s: fleet.sim.vehicle.speed_m_s,
