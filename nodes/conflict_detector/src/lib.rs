@@ -53,10 +53,9 @@
 //! two UAVs of a pair released each other the step after both turned away, tracked
 //! into conflict again, and alternated between the reactive layer and tracking step
 //! by step for 17 s, 240 m off their paths (seed 1, UAVs 1 and 5). Judged on straight
-//! on as well, a head-on
-//! pair released each other 55 m apart, both turned back to their paths, towards each
-//! other, and passed at 35.45 m (`params/scenarios/encounters/head-on.yaml`); with the
-//! turns, 41.84 m.
+//! on as well, a head-on pair released each other 55 m apart, both turned back to
+//! their paths, towards each other, and passed at 35.45 m
+//! (`params/scenarios/encounters/head-on.yaml`); with the turns, 41.84 m.
 //!
 //! While a resolution is in force (the plan departs from the tracking roll-out by
 //! more than `resolution_deviation_m`), tracking must clear R_s +

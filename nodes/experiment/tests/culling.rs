@@ -193,8 +193,8 @@ fn one_and_four_threads_give_identical_runs() {
     assert_eq!(one.stats.dmpc_solves, four.stats.dmpc_solves);
 }
 
-/// Recorded from the brute-force loop (the runner before the spatial index), with
-/// the layers of today: a change to a layer that moves them is re-recorded here.
+/// Recorded from the brute-force loop (the runner before the spatial index), and
+/// recorded again whenever a change to a layer moves them.
 const DETERMINISTIC: Expected = Expected {
     failures: 0,
     uav_uav: 0,
